@@ -1,0 +1,59 @@
+"""ndt-xr: vibration-driven relaxation of granular piles on xarray.
+
+The Nonlinear Diffusion Transport (NDT) model of Tsuji, Otsuki & Katsuragi,
+Phys. Rev. Lett. 120, 128001 (2018), as a library: a profiles data model
+``h(run, time, r)``, netCDF I/O, a simulator whose output has the same schema, the
+``ds.ndt`` analysis accessor, and an asteroid crater-erasure estimator.
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _version
+
+from .errors import (
+    CoordinateMismatchError,
+    NDTError,
+    ParameterError,
+    ProfileIOError,
+    ProfileSchemaError,
+    SolverError,
+    StabilityError,
+    UnitError,
+)
+from .io import open_profiles, save_profiles
+from .schema import (
+    canonical,
+    disk_radius,
+    edge_height,
+    make_profiles,
+    peak_acceleration,
+    validate,
+    vibration_velocity,
+)
+
+try:
+    __version__ = _version("ndt-xr")
+except PackageNotFoundError:  # running from a source tree that is not installed
+    __version__ = "0.0.0+unknown"
+
+__all__ = [
+    "CoordinateMismatchError",
+    "NDTError",
+    "ParameterError",
+    "ProfileIOError",
+    "ProfileSchemaError",
+    "SolverError",
+    "StabilityError",
+    "UnitError",
+    "__version__",
+    "canonical",
+    "disk_radius",
+    "edge_height",
+    "make_profiles",
+    "open_profiles",
+    "peak_acceleration",
+    "save_profiles",
+    "validate",
+    "vibration_velocity",
+]

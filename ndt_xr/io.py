@@ -1,0 +1,166 @@
+"""Reading and writing profiles datasets as netCDF.
+
+Files are read and written with the ``netcdf4`` engine only (xarray would otherwise
+fall back silently to other engines).  Writing is atomic: the dataset goes to a
+temporary file in the destination's folder, which then replaces the destination, so a
+failed write never leaves a half-written or modified file behind.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from .errors import ProfileIOError
+from .schema import SCHEMA, canonical
+
+__all__ = ["atomic_to_netcdf", "open_profiles", "save_profiles"]
+
+ENGINE = "netcdf4"
+
+
+def _open_netcdf(path: str | os.PathLike, chunks=None) -> xr.Dataset:
+    path = Path(path)
+    if not path.exists():
+        raise ProfileIOError(f"{path}: no such file; check the path")
+    if path.is_dir():
+        raise ProfileIOError(f"{path}: is a folder, not a netCDF file; give a .nc file")
+    try:
+        return xr.open_dataset(
+            path, engine=ENGINE, chunks=chunks, decode_times=False, decode_timedelta=False
+        )
+    except (OSError, ValueError, RuntimeError, KeyError) as exc:
+        raise ProfileIOError(
+            f"{path}: not a readable netCDF file ({type(exc).__name__}); "
+            "give a netCDF profiles file (see 'ndt-xr import' for profiler exports)"
+        ) from exc
+
+
+def open_profiles(path: str | os.PathLike, chunks=None) -> xr.Dataset:
+    """Open a profiles file and return it validated, in canonical form.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A netCDF file holding a profiles dataset (any compatible units, any dim order).
+    chunks : dict, int, "auto" or None
+        Passed to :func:`xarray.open_dataset`; ``None`` reads lazily without dask.
+        With dask, ``time`` and ``r`` are kept whole in each chunk (the analysis needs
+        them so) and chunking applies along ``run``.
+
+    Returns
+    -------
+    xarray.Dataset
+        Canonical profiles: ``h(run, time, r)`` in mm, ``time`` in s, ``frequency`` in Hz.
+
+    Raises
+    ------
+    ProfileIOError
+        The file is missing or not netCDF.
+    ProfileSchemaError
+        The file is netCDF but not a valid profiles dataset.
+    """
+    if isinstance(chunks, int):
+        chunks = {"run": chunks}
+    if isinstance(chunks, dict):
+        chunks = {**chunks, "time": -1, "r": -1}
+    ds = _open_netcdf(path, chunks=chunks)
+    try:
+        return canonical(ds)
+    except Exception:
+        ds.close()
+        raise
+
+
+def _encoding(ds: xr.Dataset) -> dict:
+    encoding: dict[str, dict] = {}
+    for name in ds.variables:
+        var = ds[name]
+        enc: dict = {}
+        if name in ds.coords or name in ds.dims:
+            enc["_FillValue"] = None  # CF: coordinates have no missing values
+        elif var.dtype.kind in "US" or var.dtype == object:
+            enc = {}
+        elif name == "h" or (var.ndim >= 2 and "run" in var.dims):
+            enc = {"zlib": True, "complevel": 4, "shuffle": True}
+            enc["chunksizes"] = tuple(1 if d == "run" else int(ds.sizes[d]) for d in var.dims)
+        elif var.dtype.kind == "f":
+            enc["_FillValue"] = None if name in SCHEMA else np.nan
+        encoding[name] = enc
+    return encoding
+
+
+def atomic_to_netcdf(ds: xr.Dataset, path: str | os.PathLike, overwrite: bool = False,
+                     encoding: dict | None = None) -> Path:
+    """Write any dataset to ``path`` atomically with the netCDF4 engine.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+    path : str or path-like
+        Destination; its folder must exist.
+    overwrite : bool, default False
+        Replace an existing file.  Without it, an existing file raises.
+    encoding : dict, optional
+        Per-variable netCDF encodings.
+
+    Returns
+    -------
+    pathlib.Path
+        The written path.
+    """
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise ProfileIOError(f"{path}: exists already; pass overwrite=True (CLI: --overwrite)")
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise ProfileIOError(f"{path}: folder {folder} does not exist; create it first")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, engine=ENGINE, encoding=encoding, format="NETCDF4")
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def save_profiles(ds: xr.Dataset, path: str | os.PathLike, overwrite: bool = False) -> Path:
+    """Write a profiles dataset to netCDF, atomically.
+
+    The dataset is validated and written in canonical form; ``h`` is compressed (zlib)
+    and chunked on disk one run per chunk; coordinates carry no ``_FillValue``.  Reading
+    the file back with :func:`open_profiles` gives an identical dataset.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A valid profiles dataset (any compatible units).
+    path : str or path-like
+        Destination ``.nc`` file.
+    overwrite : bool, default False
+        Replace an existing file.
+
+    Returns
+    -------
+    pathlib.Path
+        The written path.
+
+    Raises
+    ------
+    ProfileIOError
+        The destination exists (without ``overwrite``) or its folder is missing.
+    ProfileSchemaError
+        ``ds`` is not a valid profiles dataset.
+    """
+    out = canonical(ds)
+    for name in out.variables:
+        out[name].encoding = {}
+    return atomic_to_netcdf(out, path, overwrite=overwrite, encoding=_encoding(out))

@@ -1,0 +1,373 @@
+"""The profiles schema: names, units, validation and the canonical form.
+
+A *profiles dataset* holds surface heights ``h(run, time, r)`` of relaxing piles plus
+per-run vibration parameters.  This module is the single definition of that contract:
+
+========== ============== ================ ==========================================
+name       dims           physical type    meaning
+========== ============== ================ ==========================================
+h          (run, time, r) length           surface height above the plate (NaN: missing)
+r          (r)            length           radial distance from the axis, increasing, ≥ 0
+time       (time)         time             time since the vibration became steady
+run        (run)          —                unique run label (int or str)
+amplitude  (run)          length           vibration amplitude A
+frequency  (run)          frequency        vibration frequency f
+mu         (run)          dimensionless    friction coefficient μ = tan θc
+material   (run)          —                material name (optional)
+r0         () or (run)    length           disk radius (optional; default max r)
+h0         () or (run)    length           outflow layer at the disk edge (optional;
+                                           default h at r0 in the first time slice)
+========== ============== ================ ==========================================
+
+:func:`canonical` puts any valid dataset in the canonical form (dims ordered, values in
+mm, s, Hz, CF ``long_name``/``units`` attributes); :func:`validate` raises
+:class:`~ndt_xr.errors.ProfileSchemaError` naming the variable, the problem and the fix.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from .errors import ProfileSchemaError, UnitError
+from .units import INTERNAL_UNITS, STANDARD_GRAVITY_MM_S2, conversion_factor
+
+__all__ = [
+    "SCHEMA",
+    "SCHEMA_VERSION",
+    "Field",
+    "canonical",
+    "edge_height",
+    "disk_radius",
+    "make_profiles",
+    "peak_acceleration",
+    "validate",
+    "vibration_velocity",
+]
+
+SCHEMA_VERSION = "ndt-xr profiles 1"
+
+
+@dataclass(frozen=True)
+class Field:
+    """One variable of the schema."""
+
+    name: str
+    dims: tuple[tuple[str, ...], ...]
+    physical_type: str | None
+    long_name: str
+    required: bool = True
+
+    @property
+    def units(self) -> str | None:
+        """Internal (canonical) unit string, or ``None`` for labels."""
+        return None if self.physical_type is None else INTERNAL_UNITS[self.physical_type]
+
+
+SCHEMA: dict[str, Field] = {
+    f.name: f
+    for f in (
+        Field("h", (("run", "time", "r"),), "length", "surface height above the plate"),
+        Field("r", (("r",),), "length", "radial distance from the pile axis"),
+        Field("time", (("time",),), "time", "time since the vibration became steady"),
+        Field("run", (("run",),), None, "run label"),
+        Field("amplitude", (("run",),), "length", "vibration amplitude A"),
+        Field("frequency", (("run",),), "frequency", "vibration frequency f"),
+        Field("mu", (("run",),), "dimensionless", "friction coefficient mu = tan(theta_c)"),
+        Field("material", (("run",),), None, "granular material", required=False),
+        Field("r0", ((), ("run",)), "length", "disk radius", required=False),
+        Field("h0", ((), ("run",)), "length", "outflow layer thickness at the disk edge",
+              required=False),
+    )
+}
+
+
+def _fail(name: str, problem: str, fix: str) -> ProfileSchemaError:
+    return ProfileSchemaError(f"{name}: {problem}; {fix}")
+
+
+def _units_of(var: xr.DataArray, field: Field) -> float:
+    """Return the conversion factor of ``var`` to internal units, checking its type."""
+    unit = var.attrs.get("units", var.encoding.get("units"))
+    if unit is None:
+        if field.physical_type == "dimensionless":
+            return 1.0
+        raise UnitError(
+            f"{field.name}: no 'units' attribute; set one, e.g. "
+            f"ds['{field.name}'].attrs['units'] = '{field.units}'"
+        )
+    return conversion_factor(str(unit), field.physical_type, field.name)
+
+
+def _is_lazy(var: xr.DataArray) -> bool:
+    return not isinstance(var.variable._data, np.ndarray)
+
+
+def _check_structure(ds: xr.Dataset) -> None:
+    if not isinstance(ds, xr.Dataset):
+        raise ProfileSchemaError(
+            f"expected an xarray.Dataset, got {type(ds).__name__}; "
+            "open files with ndt_xr.open_profiles(path)"
+        )
+    for field in SCHEMA.values():
+        if field.name not in ds.variables:
+            if field.required:
+                raise _fail(field.name, "missing from the dataset",
+                            f"add {field.name} with dims {field.dims[0]}")
+            continue
+        var = ds[field.name]
+        if set(var.dims) not in [set(d) for d in field.dims]:
+            allowed = " or ".join(str(d) for d in field.dims)
+            raise _fail(field.name, f"has dims {var.dims}", f"it must have dims {allowed}")
+        if field.physical_type is not None:
+            _units_of(var, field)
+            if not np.issubdtype(var.dtype, np.number) or np.issubdtype(var.dtype, np.complexfloating):
+                raise _fail(field.name, f"has non-numeric dtype {var.dtype}",
+                            "store real numbers")
+
+
+def _check_values(ds: xr.Dataset) -> None:
+    r = np.asarray(ds["r"].values, dtype=float)
+    t = np.asarray(ds["time"].values, dtype=float)
+    for name, values in (("r", r), ("time", t)):
+        if values.size < 2:
+            raise _fail(name, f"has {values.size} value(s)", "give at least two")
+        if not np.all(np.isfinite(values)):
+            raise _fail(name, "contains NaN or inf", "coordinates must be finite")
+        if np.any(np.diff(values) <= 0):
+            raise _fail(name, "is not strictly increasing", f"sort with ds.sortby('{name}') "
+                        "and drop duplicates")
+    if r[0] < 0:
+        raise _fail("r", f"starts at {r[0]:g} < 0", "radii are distances from the axis (≥ 0)")
+    runs = ds["run"].values
+    if len(np.unique(runs)) != runs.size:
+        raise _fail("run", "labels are not unique", "give every run its own label")
+    for name, positive in (("amplitude", True), ("frequency", True), ("mu", True),
+                           ("r0", True), ("h0", False)):
+        if name not in ds.variables:
+            continue
+        v = np.asarray(ds[name].values, dtype=float)
+        if not np.all(np.isfinite(v)):
+            raise _fail(name, "contains NaN or inf", "give a finite value for every run")
+        if positive and np.any(v <= 0):
+            raise _fail(name, f"has a value ≤ 0 ({v.min():g})", "it must be positive")
+        if not positive and np.any(v < 0):
+            raise _fail(name, f"has a negative value ({v.min():g})", "it must be ≥ 0")
+    if _is_lazy(ds["h"]):
+        return  # data checks on lazy arrays would read the whole campaign
+    h = np.asarray(ds["h"].values, dtype=float)
+    if np.any(np.isinf(h)):
+        raise _fail("h", "contains inf", "mark missing samples with NaN")
+    empty = np.all(np.isnan(h.reshape(h.shape[0], -1)), axis=1) if h.size else []
+    if np.any(empty):
+        labels = ", ".join(str(x) for x in runs[np.asarray(empty)])
+        raise _fail("h", f"is all NaN for run(s) {labels}", "drop those runs with ds.drop_sel(run=[...])")
+
+
+def validate(ds: xr.Dataset) -> xr.Dataset:
+    """Check that ``ds`` is a valid profiles dataset; return it unchanged.
+
+    Units may be any astropy-parsable unit of the right physical type, dims in any
+    order.  Value checks (finite, increasing coordinates, no run all NaN) read ``h``
+    only when it is in memory, so validating a lazy campaign stays cheap.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Candidate profiles dataset.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``ds`` itself.
+
+    Raises
+    ------
+    ProfileSchemaError
+        Naming the variable, what is wrong and how to fix it.
+    """
+    _check_structure(ds)
+    _check_values(ds)
+    return ds
+
+
+def canonical(ds: xr.Dataset) -> xr.Dataset:
+    """Return ``ds`` validated and in canonical form.
+
+    Dims of ``h`` are ordered (run, time, r); every schema quantity is converted to
+    mm, s, Hz (``mu`` dimensionless) and carries ``units`` and ``long_name``.  Other
+    variables and global attributes pass through untouched.  Works lazily on dask.
+
+    Raises
+    ------
+    ProfileSchemaError
+        If ``ds`` is not a valid profiles dataset.
+    """
+    _check_structure(ds)
+    if np.issubdtype(ds["time"].dtype, np.timedelta64):
+        ds = ds.assign_coords(time=ds["time"].values / np.timedelta64(1, "s"))
+        ds["time"].attrs["units"] = "s"
+    out = ds.copy()
+    for field in SCHEMA.values():
+        if field.name not in out.variables:
+            continue
+        var = out[field.name]
+        attrs = {k: v for k, v in var.attrs.items() if k not in ("units", "long_name")}
+        if field.physical_type is not None:
+            factor = _units_of(var, field)
+            data = var.astype(float)
+            if factor != 1.0:
+                data = data * factor
+            data = data.variable
+            attrs["units"] = field.units
+        else:
+            data = var.variable
+        attrs["long_name"] = field.long_name
+        data = data.copy(deep=False)
+        data.attrs = attrs
+        data.encoding = {k: v for k, v in var.encoding.items() if k in ("dtype", "zlib", "complevel")}
+        if field.name in out.coords and field.name in out.dims:
+            out = out.assign_coords({field.name: data})
+        else:
+            out[field.name] = data
+    out["h"] = out["h"].transpose("run", "time", "r")
+    out.attrs.setdefault("Conventions", "CF-1.10")
+    out.attrs["ndt_xr_schema"] = SCHEMA_VERSION
+    _check_values(out)
+    return out
+
+
+def disk_radius(ds: xr.Dataset) -> xr.DataArray:
+    """Return r0 per run in mm (the ``r0`` variable, else the largest ``r``)."""
+    if "r0" in ds.variables:
+        r0 = ds["r0"] * _units_of(ds["r0"], SCHEMA["r0"])
+    else:
+        r0 = xr.DataArray(float(ds["r"].max()) * _units_of(ds["r"], SCHEMA["r"]))
+    r0 = r0.broadcast_like(ds["run"]).astype(float)
+    r0.attrs = {"units": "mm", "long_name": SCHEMA["r0"].long_name}
+    return r0.rename("r0")
+
+
+def edge_height(ds: xr.Dataset) -> xr.DataArray:
+    """Return h0 per run in mm (the ``h0`` variable, else h at r0 at the first time).
+
+    The default takes, per run, the first-time height at the largest finite sample
+    with r ≤ r0.
+    """
+    if "h0" in ds.variables:
+        h0 = (ds["h0"] * _units_of(ds["h0"], SCHEMA["h0"])).broadcast_like(ds["run"])
+    else:
+        c = canonical(ds)
+        r0 = disk_radius(c).values
+        first = np.asarray(c["h"].isel(time=0).values, dtype=float)
+        usable = np.isfinite(first) & (c["r"].values[None, :] <= r0[:, None] + 1e-9)
+        if not np.all(usable.any(axis=1)):
+            raise _fail("h0", "cannot default: h has no finite sample at r ≤ r0 at the first time",
+                        "set ds['h0'] explicitly")
+        last = usable.shape[1] - 1 - np.argmax(usable[:, ::-1], axis=1)
+        h0 = xr.DataArray(first[np.arange(first.shape[0]), last], dims="run",
+                          coords={"run": c["run"].values})
+    h0 = h0.astype(float)
+    h0.attrs = {"units": "mm", "long_name": SCHEMA["h0"].long_name}
+    return h0.rename("h0")
+
+
+def vibration_velocity(ds: xr.Dataset) -> xr.DataArray:
+    """Return v_vib = A·2πf per run in mm/s."""
+    a = ds["amplitude"] * _units_of(ds["amplitude"], SCHEMA["amplitude"])
+    f = ds["frequency"] * _units_of(ds["frequency"], SCHEMA["frequency"])
+    v = (a * 2.0 * np.pi * f).astype(float)
+    v.attrs = {"units": "mm/s", "long_name": "vibration velocity A*2*pi*f"}
+    return v.rename("v_vib")
+
+
+def peak_acceleration(ds: xr.Dataset) -> xr.DataArray:
+    """Return Γ = A(2πf)²/g per run (dimensionless), g = 9.80665 m/s²."""
+    a = ds["amplitude"] * _units_of(ds["amplitude"], SCHEMA["amplitude"])
+    f = ds["frequency"] * _units_of(ds["frequency"], SCHEMA["frequency"])
+    gamma = (a * (2.0 * np.pi * f) ** 2 / STANDARD_GRAVITY_MM_S2).astype(float)
+    gamma.attrs = {"units": "1", "long_name": "peak plate acceleration over gravity"}
+    return gamma.rename("gamma")
+
+
+def make_profiles(
+    h,
+    r,
+    time,
+    *,
+    amplitude,
+    frequency,
+    mu,
+    run=None,
+    material=None,
+    r0=None,
+    h0=None,
+    attrs: dict | None = None,
+) -> xr.Dataset:
+    """Build a canonical profiles dataset from plain arrays in mm, s, Hz.
+
+    Parameters
+    ----------
+    h : array_like, shape (n_run, n_time, n_r)
+        Heights in mm (NaN for missing samples).
+    r : array_like, shape (n_r,)
+        Radii in mm.
+    time : array_like, shape (n_time,)
+        Times in s.
+    amplitude, frequency, mu : array_like, shape (n_run,) or scalar
+        Vibration amplitude (mm), frequency (Hz), friction coefficient.
+    run : array_like, optional
+        Run labels (default 0..n_run-1).
+    material : array_like of str, optional
+    r0, h0 : float or array_like, optional
+        Disk radius and outflow layer (mm).
+    attrs : dict, optional
+        Global attributes.
+
+    Returns
+    -------
+    xarray.Dataset
+        A validated, canonical profiles dataset.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> ds = make_profiles(np.ones((1, 2, 3)), r=[0, 1, 2], time=[0, 1],
+    ...                    amplitude=0.04, frequency=200, mu=0.45)
+    >>> ds.h.dims, ds.h.attrs["units"]
+    (('run', 'time', 'r'), 'mm')
+    """
+    h = np.asarray(h, dtype=float)
+    if h.ndim != 3:
+        raise ProfileSchemaError(f"h: has {h.ndim} dims; give an array of shape (run, time, r)")
+    n_run = h.shape[0]
+    run = np.arange(n_run) if run is None else np.asarray(run)
+
+    def per_run(x):
+        return ("run", np.broadcast_to(np.asarray(x, dtype=float), (n_run,)).copy())
+
+    data_vars = {
+        "h": (("run", "time", "r"), h, {"units": "mm"}),
+        "amplitude": (*per_run(amplitude), {"units": "mm"}),
+        "frequency": (*per_run(frequency), {"units": "Hz"}),
+        "mu": (*per_run(mu), {"units": "1"}),
+    }
+    if material is not None:
+        data_vars["material"] = ("run", np.broadcast_to(np.asarray(material, dtype=str), (n_run,)).copy())
+    for name, value in (("r0", r0), ("h0", h0)):
+        if value is not None:
+            value = np.asarray(value, dtype=float)
+            data_vars[name] = ((), value, {"units": "mm"}) if value.ndim == 0 else \
+                ("run", value, {"units": "mm"})
+    ds = xr.Dataset(
+        data_vars,
+        coords={
+            "run": ("run", run),
+            "time": ("time", np.asarray(time, dtype=float), {"units": "s"}),
+            "r": ("r", np.asarray(r, dtype=float), {"units": "mm"}),
+        },
+        attrs=dict(attrs or {}),
+    )
+    return canonical(ds)

@@ -1,0 +1,122 @@
+"""Unit parsing and conversion at the library's boundaries.
+
+Inside ndt-xr every number is a plain float in the internal units
+(length: mm, time: s, frequency: Hz, speed: mm/s).  Files and users may use any
+unit astropy can parse; this module turns a ``units`` string into a conversion
+factor, and refuses strings of the wrong physical type with a clear message.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+from .errors import UnitError
+
+__all__ = [
+    "INTERNAL_UNITS",
+    "STANDARD_GRAVITY_MM_S2",
+    "conversion_factor",
+    "to_internal",
+]
+
+#: The internal unit of each physical type used by the profiles schema.
+INTERNAL_UNITS = {
+    "length": "mm",
+    "time": "s",
+    "frequency": "Hz",
+    "speed": "mm / s",
+    "dimensionless": "1",
+    "area": "mm2",
+    "volume": "mm3",
+}
+
+#: Standard acceleration of gravity g_n = 9.80665 m/s² (the conventional value adopted by
+#: the 3rd CGPM, 1901; also ``astropy.constants.g0``), in mm/s².  Used for Γ = A(2πf)²/g.
+STANDARD_GRAVITY_MM_S2 = 9806.65
+
+_DIMENSIONLESS_SPELLINGS = {"", "1", "dimensionless", "-", "none"}
+
+
+@lru_cache(maxsize=256)
+def conversion_factor(unit_string: str, physical_type: str, name: str = "value") -> float:
+    """Return the factor that converts values in ``unit_string`` to the internal unit.
+
+    Parameters
+    ----------
+    unit_string : str
+        Any unit astropy parses (``"m"``, ``"cm"``, ``"ms"``, ``"kHz"``, ...).
+    physical_type : str
+        One of the keys of :data:`INTERNAL_UNITS`.
+    name : str
+        Variable name for the error message.
+
+    Returns
+    -------
+    float
+        Multiply stored values by this to get internal units.
+
+    Raises
+    ------
+    UnitError
+        If the string does not parse or has another physical type.
+
+    Examples
+    --------
+    >>> conversion_factor("m", "length")
+    1000.0
+    >>> conversion_factor("ms", "time")
+    0.001
+    """
+    target = INTERNAL_UNITS[physical_type]
+    text = str(unit_string).strip()
+    if physical_type == "dimensionless" and text.lower() in _DIMENSIONLESS_SPELLINGS:
+        return 1.0
+    import astropy.units as u
+
+    try:
+        unit = u.Unit(text)
+    except (ValueError, TypeError) as exc:
+        raise UnitError(
+            f"{name}: units {text!r} is not a unit astropy can parse; "
+            f"set a {physical_type} unit such as {target!r}"
+        ) from exc
+    try:
+        return float(unit.to(u.Unit(target)))
+    except u.UnitConversionError as exc:
+        raise UnitError(
+            f"{name}: units {text!r} is not a {physical_type}; "
+            f"set a {physical_type} unit such as {target!r}"
+        ) from exc
+
+
+def to_internal(value, physical_type: str, name: str = "value") -> float:
+    """Convert an astropy Quantity or a ``"4 mm"``-like string to an internal float.
+
+    Plain numbers are taken to be in the internal unit already.
+
+    Examples
+    --------
+    >>> to_internal("4 cm", "length")
+    40.0
+    """
+    target = INTERNAL_UNITS[physical_type]
+    if isinstance(value, int | float):
+        return float(value)
+    import astropy.units as u
+
+    try:
+        quantity = u.Quantity(value)
+    except (ValueError, TypeError) as exc:
+        raise UnitError(
+            f"{name}: {value!r} is not a quantity; give a number with a {physical_type} "
+            f"unit, e.g. '1 {target}'"
+        ) from exc
+    if quantity.unit == u.dimensionless_unscaled and physical_type != "dimensionless":
+        raise UnitError(f"{name}: {value!r} has no unit; give a {physical_type}, e.g. '1 {target}'")
+    try:
+        return float(quantity.to_value(u.Unit(target)))
+    except u.UnitConversionError as exc:
+        raise UnitError(
+            f"{name}: {value!r} is not a {physical_type}; give a {physical_type}, "
+            f"e.g. '1 {target}'"
+        ) from exc
