@@ -11,6 +11,9 @@ from __future__ import annotations
 from importlib.metadata import PackageNotFoundError
 from importlib.metadata import version as _version
 
+from . import accessor as _accessor  # noqa: F401  (registers ds.ndt)
+from .analysis import analyze, fit_c, flux, kinematics, slope, velocity
+from .compare import compare
 from .errors import (
     CoordinateMismatchError,
     NDTError,
@@ -47,13 +50,20 @@ __all__ = [
     "StabilityError",
     "UnitError",
     "__version__",
+    "analyze",
     "canonical",
+    "compare",
     "disk_radius",
     "edge_height",
+    "fit_c",
+    "flux",
+    "kinematics",
     "make_profiles",
     "open_profiles",
     "peak_acceleration",
     "save_profiles",
+    "slope",
     "validate",
+    "velocity",
     "vibration_velocity",
 ]

@@ -1,0 +1,624 @@
+"""Flux, slope, velocity and the fit of the relaxation efficiency c.
+
+The measurement chain of Tsuji, Otsuki & Katsuragi (2018), vectorised over runs:
+
+1. **Time bins.**  Logarithmic bins ``dt_n = 0.1·√2ⁿ s`` laid end to end from
+   ``t = 0`` (or explicit bins).  Bin edges are snapped to the nearest time sample;
+   the coordinates ``bin_start``/``bin_end`` report the snapped sample times and the
+   bin width used is ``bin_end − bin_start``.
+2. **Flux** (the paper's Eq. 1) at each analysis point r′:
+   ``q(r′, t′) = 1/(r′·dt) ∫₀^{r′} |h(r, t′+dt) − h(r, t′)| r dr`` [mm²/s], by the
+   trapezoidal rule on the sample grid with the integrand ``r·|Δh|`` (which vanishes at
+   r = 0) and the last partial cell up to r′ interpolated linearly.  Missing samples
+   (NaN) of the two edge profiles are filled by linear interpolation along r from
+   their finite neighbours (constant beyond the outermost finite sample), so a dropout
+   costs nothing but the sample itself.
+3. **Slope and height**: a straight line fitted by least squares to the *bin-mean*
+   profile (NaN-aware mean over the samples of the bin) over
+   ``[r′ − Δr/2, r′ + Δr/2]``; ``slope = |b|`` and ``height`` = the line at r′.
+   Missing samples are left out of both the mean and the fit.
+4. **Velocity** ``q/h`` [mm/s], the depth-averaged transport speed of the paper's
+   Fig. 3(b).
+5. **fit_c**: the NDT law ``v = c·g`` with ``g = (v_vib/μ²)·φ(S)`` (bare law, μ fixed
+   at each run's ``mu``) is linear in c, so ``c = Σ w·v·g / Σ w·g²`` with standard error
+   ``sqrt(Σ w(v − c g)² / ((n − 1)·Σ w g²))``.  Points with S ≥ μ, non-finite values
+   and (optionally) S below a jamming slope are excluded and counted.  An option frees
+   μ as well (vectorised Levenberg–Marquardt, covariance returned).
+
+Everything is written with :func:`xarray.apply_ufunc` (``dask="parallelized"``) and plain
+xarray reductions: on a dask-chunked campaign (chunked along ``run``; ``time`` and ``r``
+whole) the results are lazy and equal the eager results.  Every output variable sets
+its own ``units`` and ``long_name``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import xarray as xr
+
+from .errors import ParameterError
+from .law import phi
+from .schema import canonical, peak_acceleration, vibration_velocity
+
+__all__ = [
+    "DEFAULT_POINTS",
+    "DEFAULT_WINDOW",
+    "analyze",
+    "by_condition",
+    "fit_c",
+    "flux",
+    "kinematics",
+    "log_bins",
+    "slope",
+    "velocity",
+]
+
+#: The paper's analysis points r′ [mm].
+DEFAULT_POINTS = (5.0, 15.0, 25.0, 35.0)
+#: The paper's slope window Δr [mm].
+DEFAULT_WINDOW = 10.0
+#: The paper's first bin width [s] and growth factor.
+FIRST_BIN = 0.1
+BIN_GROWTH = float(np.sqrt(2.0))
+
+_KINEMATICS_ATTRS = {
+    "q": ("mm2 s-1", "granular flux per unit length at r' (Eq. 1)"),
+    "slope": ("1", "surface slope |dh/dr| at r' (least squares, bin-mean profile)"),
+    "height": ("mm", "surface height at r' (least-squares line, bin-mean profile)"),
+    "velocity": ("mm s-1", "depth-averaged transport velocity q/h"),
+}
+
+
+def _set(da: xr.DataArray, name: str, units: str | None, long_name: str) -> xr.DataArray:
+    """Return ``da`` renamed with exactly the given attrs (nothing inherited)."""
+    da = da.rename(name)
+    da.attrs = {"long_name": long_name} if units is None else {"units": units,
+                                                               "long_name": long_name}
+    return da
+
+
+# ---------------------------------------------------------------------------- bins
+
+
+def log_bins(t_max: float, t_start: float = 0.0, first: float = FIRST_BIN,
+             growth: float = BIN_GROWTH, tol: float = 0.0) -> np.ndarray:
+    """Return the paper's logarithmic time bins as an ``(n, 2)`` array of [start, end] s.
+
+    Bins are consecutive from ``t_start``: the n-th has width ``first·growthⁿ``; bins
+    ending after ``t_max + tol`` are dropped.
+
+    Examples
+    --------
+    >>> log_bins(0.6).round(4).tolist()
+    [[0.0, 0.1], [0.1, 0.2414], [0.2414, 0.4414]]
+    """
+    if first <= 0 or growth < 1:
+        raise ParameterError(f"log bins: need first > 0 and growth ≥ 1, got {first}, {growth}")
+    edges = [float(t_start)]
+    width = float(first)
+    while edges[-1] + width <= t_max + tol:
+        edges.append(edges[-1] + width)
+        width *= growth
+    e = np.asarray(edges)
+    return np.stack([e[:-1], e[1:]], axis=-1)
+
+
+def _resolve_bins(time: np.ndarray, bins) -> tuple[np.ndarray, np.ndarray]:
+    """Return start and end sample indices of the time bins."""
+    time = np.asarray(time, dtype=float)
+    step = float(np.min(np.diff(time)))
+    if bins is None or (isinstance(bins, str) and bins == "log"):
+        start = max(0.0, float(time[0]))
+        nominal = log_bins(float(time[-1]), t_start=start, tol=0.5 * step)
+    else:
+        b = np.asarray(bins, dtype=float)
+        if b.ndim == 1:
+            if b.size < 2 or np.any(np.diff(b) <= 0):
+                raise ParameterError("bins: give at least two strictly increasing edges [s]")
+            nominal = np.stack([b[:-1], b[1:]], axis=-1)
+        elif b.ndim == 2 and b.shape[1] == 2:
+            nominal = b
+        else:
+            raise ParameterError("bins: give 1-D edges or an (n, 2) array of [start, end] [s]")
+        if np.any(nominal[:, 1] <= nominal[:, 0]):
+            raise ParameterError("bins: every bin must end after it starts")
+        lo, hi = time[0] - 0.5 * step, time[-1] + 0.5 * step
+        if np.any(nominal < lo) or np.any(nominal > hi):
+            raise ParameterError(
+                f"bins: edges must lie within the sampled times [{time[0]:g}, {time[-1]:g}] s"
+            )
+    if nominal.size == 0:
+        raise ParameterError(
+            f"bins: no time bin fits in the sampled times [{time[0]:g}, {time[-1]:g}] s; "
+            f"the first logarithmic bin needs {FIRST_BIN:g} s of data"
+        )
+
+    def nearest(t):
+        i = np.clip(np.searchsorted(time, t), 1, time.size - 1)
+        return np.where(np.abs(time[i - 1] - t) <= np.abs(time[i] - t), i - 1, i)
+
+    i_s, i_e = nearest(nominal[:, 0]), nearest(nominal[:, 1])
+    keep = i_e > i_s
+    if not np.any(keep):
+        raise ParameterError("bins: every bin is narrower than the time sampling")
+    return i_s[keep], i_e[keep]
+
+
+def _bin_coords(time: np.ndarray, i_s: np.ndarray, i_e: np.ndarray) -> dict:
+    ts, te = time[i_s], time[i_e]
+    return {
+        "bin": ("bin", np.arange(ts.size)),
+        "bin_start": ("bin", ts, {"units": "s", "long_name": "time bin start t'"}),
+        "bin_end": ("bin", te, {"units": "s", "long_name": "time bin end t' + dt"}),
+        "bin_centre": ("bin", 0.5 * (ts + te), {"units": "s", "long_name": "time bin centre"}),
+        "bin_width": ("bin", te - ts, {"units": "s", "long_name": "time bin width dt"}),
+    }
+
+
+def _point_coords(points: np.ndarray) -> dict:
+    return {"point": ("point", points, {"units": "mm", "long_name": "analysis point r'"})}
+
+
+# ---------------------------------------------------------------------- geometry
+
+
+def _check_points(r: np.ndarray, points, window: float | None = None) -> np.ndarray:
+    p = np.atleast_1d(np.asarray(points, dtype=float))
+    if p.ndim != 1 or p.size == 0:
+        raise ParameterError("points: give one or more radii [mm]")
+    if not np.all(np.isfinite(p)):
+        raise ParameterError("points: radii must be finite")
+    bad = p[(p <= 0) | (p < r[0]) | (p > r[-1])]
+    if bad.size:
+        raise ParameterError(
+            f"points: {', '.join(f'{x:g}' for x in bad)} mm outside the profiles' r range "
+            f"({max(r[0], 0):g}, {r[-1]:g}] mm; choose points inside it"
+        )
+    if window is not None:
+        if not np.isfinite(window) or window <= 0:
+            raise ParameterError(f"window: must be a positive length [mm], got {window:g}")
+        n = _window_matrix(r, p, window).sum(axis=1)
+        if np.any(n < 2):
+            raise ParameterError(
+                f"window: {window:g} mm holds fewer than two r samples around "
+                f"{', '.join(f'{x:g}' for x in p[n < 2])} mm; widen it"
+            )
+    return p
+
+
+def _window_matrix(r: np.ndarray, points: np.ndarray, window: float) -> np.ndarray:
+    tol = 1e-9 * max(1.0, float(np.max(np.abs(r))))
+    return (np.abs(r[None, :] - points[:, None]) <= 0.5 * window + tol).astype(float)
+
+
+def _flux_weights(r: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Return W (point, r): ``∫₀^{r′} f dr ≈ Σ_j W[p, j]·f(r_j)`` for f linear between
+    samples and f(0) = 0 (the integrand r·|Δh| vanishes on the axis)."""
+    has_axis = r[0] <= 0.0
+    x = r if has_axis else np.concatenate([[0.0], r])
+    w = np.zeros((points.size, x.size))
+    a, b = x[:-1], x[1:]
+    width = b - a
+    for k, p in enumerate(points):  # a handful of points, no data touched
+        hi = np.clip(p, a, b)
+        seg = hi - a  # covered part of each segment
+        # integrals of the two hat functions over [a, hi]
+        w_left = seg - seg**2 / (2 * width)
+        w_right = seg**2 / (2 * width)
+        w[k, :-1] += w_left
+        w[k, 1:] += w_right
+    return w if has_axis else w[:, 1:]
+
+
+def _fill_along_r(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Fill NaN along the last axis by linear interpolation in ``x`` (constant outside)."""
+    m = np.isfinite(y)
+    if m.all():
+        return y
+    n = y.shape[-1]
+    idx = np.broadcast_to(np.arange(n), y.shape)
+    prev = np.maximum.accumulate(np.where(m, idx, -1), axis=-1)
+    nxt = np.flip(np.minimum.accumulate(np.flip(np.where(m, idx, n), -1), axis=-1), -1)
+    has_p, has_n = prev >= 0, nxt < n
+    pi, ni = np.clip(prev, 0, n - 1), np.clip(nxt, 0, n - 1)
+    yp = np.take_along_axis(y, pi, -1)
+    yn = np.take_along_axis(y, ni, -1)
+    xp, xn = x[pi], x[ni]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = np.where(ni > pi, (x - xp) / (xn - xp), 0.0)
+    interp = yp + frac * (yn - yp)
+    out = np.where(has_p & has_n, interp, np.where(has_p, yp, yn))
+    out = np.where(has_p | has_n, out, np.nan)
+    return np.where(m, y, out)
+
+
+# ----------------------------------------------------------------------- kernels
+
+
+def _flux_kernel(h, r, points, i_s, i_e, dt, weights):
+    """h (..., time, r) → q (..., bin, point) [mm²/s]."""
+    h0 = _fill_along_r(h[..., i_s, :], r)
+    h1 = _fill_along_r(h[..., i_e, :], r)
+    integrand = np.abs(h1 - h0) * r
+    integral = integrand @ weights.T  # (..., bin, point)
+    return integral / (points * dt[:, None])
+
+
+def _slope_kernel(h, r, points, i_s, i_e, window):
+    """h (..., time, r) → (|slope|, height) each (..., bin, point)."""
+    nt = h.shape[-2]
+    t = np.arange(nt)
+    member = ((t[None, :] >= i_s[:, None]) & (t[None, :] <= i_e[:, None])).astype(float)
+    finite = np.isfinite(h)
+    filled = np.where(finite, h, 0.0)
+    counts = np.einsum("bt,...tr->...br", member, finite.astype(float))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = np.einsum("bt,...tr->...br", member, filled) / counts
+    m = np.isfinite(mean)
+    y = np.where(m, mean, 0.0)
+    mf = m.astype(float)
+    win = _window_matrix(r, points, window)  # (point, r)
+    xc = win * (r[None, :] - points[:, None])  # centred at r'
+    n = mf @ win.T
+    sx = mf @ xc.T
+    sxx = mf @ (xc * (r[None, :] - points[:, None])).T
+    sy = y @ win.T
+    sxy = y @ xc.T
+    with np.errstate(invalid="ignore", divide="ignore"):
+        var = sxx - sx * sx / n
+        b = (sxy - sx * sy / n) / var
+        a = sy / n - b * sx / n  # the line at r' (x centred)
+    ok = (n >= 2) & (var > 1e-12 * np.maximum(sxx, 1e-300))
+    return np.where(ok, np.abs(b), np.nan), np.where(ok, a, np.nan)
+
+
+# -------------------------------------------------------------------- public API
+
+
+def _prepare(ds: xr.Dataset, points, bins, window=None):
+    c = canonical(ds)
+    r = np.asarray(c["r"].values, dtype=float)
+    time = np.asarray(c["time"].values, dtype=float)
+    p = _check_points(r, DEFAULT_POINTS if points is None else points, window)
+    i_s, i_e = _resolve_bins(time, bins)
+    return c, r, time, p, i_s, i_e
+
+
+def _apply(kernel, h: xr.DataArray, n_out: int, nbin: int, npoint: int, kwargs: dict):
+    outs = xr.apply_ufunc(
+        kernel,
+        h,
+        input_core_dims=[["time", "r"]],
+        output_core_dims=[["bin", "point"]] * n_out,
+        kwargs=kwargs,
+        dask="parallelized",
+        output_dtypes=[float] * n_out,
+        dask_gufunc_kwargs={"output_sizes": {"bin": nbin, "point": npoint}},
+        keep_attrs=False,
+    )
+    return outs if n_out > 1 else (outs,)
+
+
+def flux(ds: xr.Dataset, points: Sequence[float] | None = None, bins=None) -> xr.DataArray:
+    """Return the flux q(run, bin, point) of the paper's Eq. 1 [mm²/s].
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A profiles dataset (eager or dask-chunked along ``run``).
+    points : sequence of float, optional
+        Analysis points r′ [mm]; default 5, 15, 25, 35 mm.  Each must lie in
+        ``(0, max r]`` and not below the first sample.
+    bins : None, "log", 1-D edges or (n, 2) [start, end] array, optional
+        Time bins [s]; default the paper's logarithmic bins from t = 0.
+
+    Returns
+    -------
+    xarray.DataArray
+        ``q`` with dims (run, bin, point) and coordinates ``bin_start``, ``bin_end``,
+        ``bin_centre``, ``bin_width`` [s] and ``point`` [mm].
+
+    Raises
+    ------
+    ParameterError
+        Points outside r, or bins outside the sampled times.
+    """
+    c, r, time, p, i_s, i_e = _prepare(ds, points, bins)
+    dt = time[i_e] - time[i_s]
+    (q,) = _apply(_flux_kernel, c["h"], 1, i_s.size, p.size,
+                  {"r": r, "points": p, "i_s": i_s, "i_e": i_e, "dt": dt,
+                   "weights": _flux_weights(r, p)})
+    q = q.assign_coords({**_bin_coords(time, i_s, i_e), **_point_coords(p)})
+    return _set(q, "q", *_KINEMATICS_ATTRS["q"])
+
+
+def slope(ds: xr.Dataset, points: Sequence[float] | None = None,
+          window: float = DEFAULT_WINDOW, bins=None) -> xr.Dataset:
+    """Return ``slope`` |∂h/∂r| and ``height`` h at the analysis points.
+
+    Both come from a least-squares line through the bin-mean profile over
+    ``[r′ − window/2, r′ + window/2]``.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A profiles dataset.
+    points : sequence of float, optional
+        Analysis points r′ [mm] (default 5, 15, 25, 35 mm).
+    window : float, default 10
+        Fit window Δr [mm].
+    bins : optional
+        Time bins, as in :func:`flux`.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``slope`` [1] and ``height`` [mm], dims (run, bin, point).
+    """
+    c, r, time, p, i_s, i_e = _prepare(ds, points, bins, window)
+    s, hp = _apply(_slope_kernel, c["h"], 2, i_s.size, p.size,
+                   {"r": r, "points": p, "i_s": i_s, "i_e": i_e, "window": float(window)})
+    out = xr.Dataset({"slope": _set(s, "slope", *_KINEMATICS_ATTRS["slope"]),
+                      "height": _set(hp, "height", *_KINEMATICS_ATTRS["height"])})
+    out = out.assign_coords({**_bin_coords(time, i_s, i_e), **_point_coords(p)})
+    out.attrs = {"window_mm": float(window)}
+    return out
+
+
+def _run_parameters(c: xr.Dataset) -> xr.Dataset:
+    out = xr.Dataset(coords={"run": c["run"]})
+    for name in ("amplitude", "frequency", "mu"):
+        out[name] = c[name].copy()
+        out[name].attrs = dict(c[name].attrs)
+    if "material" in c.variables:
+        out["material"] = c["material"].copy()
+        out["material"].attrs = {"long_name": "granular material"}
+    out["v_vib"] = _set(vibration_velocity(c), "v_vib", "mm s-1", "vibration velocity A*2*pi*f")
+    out["gamma"] = _set(peak_acceleration(c), "gamma", "1",
+                        "peak plate acceleration over gravity A(2 pi f)^2/g")
+    return out
+
+
+def kinematics(ds: xr.Dataset, points: Sequence[float] | None = None,
+               window: float = DEFAULT_WINDOW, bins=None) -> xr.Dataset:
+    """Return flux, slope, height and velocity in one dataset, plus run parameters.
+
+    Variables ``q`` [mm²/s], ``slope`` [1], ``height`` [mm], ``velocity`` = q/h [mm/s]
+    with dims (run, bin, point); ``amplitude``, ``frequency``, ``mu``, ``v_vib``,
+    ``gamma`` (and ``material``) per run.  Parameters as in :func:`slope`.
+    """
+    c = canonical(ds)
+    q = flux(c, points, bins)
+    sl = slope(c, points, window, bins)
+    v = _set(q / sl["height"], "velocity", *_KINEMATICS_ATTRS["velocity"])
+    out = xr.Dataset({"q": q, "slope": sl["slope"], "height": sl["height"], "velocity": v})
+    out = out.merge(_run_parameters(c))
+    out.attrs = {"window_mm": float(window),
+                 "bins": "log (0.1*sqrt(2)**n s from t=0)" if bins is None or bins == "log"
+                 else "explicit"}
+    return out
+
+
+def velocity(ds: xr.Dataset, points: Sequence[float] | None = None,
+             window: float = DEFAULT_WINDOW, bins=None) -> xr.DataArray:
+    """Return the depth-averaged velocity q/h (run, bin, point) [mm/s]."""
+    return kinematics(ds, points, window, bins)["velocity"]
+
+
+# --------------------------------------------------------------------------- fits
+
+
+def _design(kin: xr.Dataset, s_jam: float | None):
+    """Return (v, g, used mask) and the exclusion counts."""
+    v, s = kin["velocity"], kin["slope"]
+    mu, vv = kin["mu"], kin["v_vib"]
+    finite = np.isfinite(v) & np.isfinite(s)
+    steep = finite & (s >= mu)
+    jam = (finite & ~steep & (s < s_jam)) if s_jam else xr.zeros_like(finite, dtype=bool)
+    used = finite & ~steep & ~jam
+    s_ok = s.where(used, 0.0)
+    g = xr.apply_ufunc(phi, s_ok, mu, kwargs={"delta": 0.0}, dask="parallelized",
+                       output_dtypes=[float]) * vv / mu**2
+    return v.where(used, 0.0), g.where(used, 0.0), used, finite, steep, jam
+
+
+def _obs_dims(da: xr.DataArray) -> list[str]:
+    return [d for d in da.dims if d != "run"]
+
+
+def _as_kinematics(ds: xr.Dataset, points, window, bins) -> xr.Dataset:
+    if "velocity" in ds.variables and "slope" in ds.variables:
+        return ds
+    return kinematics(ds, points, window, bins)
+
+
+def fit_c(ds: xr.Dataset, points: Sequence[float] | None = None,
+          window: float = DEFAULT_WINDOW, bins=None, *, s_jam: float | None = None,
+          weights: xr.DataArray | None = None, free_mu: bool = False) -> xr.Dataset:
+    """Fit the relaxation efficiency c per run (μ fixed at each run's ``mu``).
+
+    The NDT law ``v = c·(v_vib/μ²)·S/(1 − (S/μ)²)`` is linear in c, so
+    ``c = Σ w·v·g / Σ w·g²`` with ``g = (v_vib/μ²)·φ(S)`` (bare law), vectorised over runs.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A profiles dataset, or the output of :func:`kinematics`.
+    points, window, bins
+        As in :func:`kinematics` (ignored for a kinematics dataset).
+    s_jam : float, optional
+        Jamming slope: points with S < s_jam are left out (and counted).
+    weights : xarray.DataArray, optional
+        Non-negative weights broadcastable to (run, bin, point); default 1.
+    free_mu : bool, default False
+        Also fit μ (nonlinear least squares): adds ``c_free``, ``mu_free`` and
+        ``covariance_free``.
+
+    Returns
+    -------
+    xarray.Dataset
+        Per run: ``c`` [1], ``c_stderr`` [1], ``n_points``, ``n_excluded_steep``,
+        ``n_excluded_nonfinite``, ``n_excluded_jammed``, and the sums ``sum_wvg``,
+        ``sum_wgg``, ``sum_wvv`` used by the pooled per-condition fit.
+    """
+    kin = _as_kinematics(ds, points, window, bins)
+    v, g, used, finite, steep, jam = _design(kin, s_jam)
+    w = used.astype(float) if weights is None else (weights * used).fillna(0.0)
+    dims = _obs_dims(kin["velocity"])
+    svg = (w * v * g).sum(dims)
+    sgg = (w * g * g).sum(dims)
+    svv = (w * v * v).sum(dims)
+    n = used.sum(dims)
+    c = svg / sgg
+    ssr = (w * (v - c * g) ** 2).sum(dims)
+    se = np.sqrt(ssr / ((n - 1) * sgg))
+    c = c.where(n >= 1)
+    se = se.where(n >= 2)
+    out = xr.Dataset({
+        "c": _set(c, "c", "1", "relaxation efficiency c (NDT fit, mu fixed)"),
+        "c_stderr": _set(se, "c_stderr", "1", "standard error of c"),
+        "n_points": _set(n, "n_points", "1", "number of (bin, point) samples used in the fit"),
+        "n_excluded_steep": _set(steep.sum(dims), "n_excluded_steep", "1",
+                                 "samples excluded because slope >= mu"),
+        "n_excluded_nonfinite": _set((~finite).sum(dims),
+                                     "n_excluded_nonfinite", "1",
+                                     "samples excluded because velocity or slope is not finite"),
+        "n_excluded_jammed": _set(jam.sum(dims), "n_excluded_jammed", "1",
+                                  "samples excluded because slope < jamming slope"),
+        "sum_wvg": _set(svg, "sum_wvg", "mm2 s-2", "fit sum of w*v*g"),
+        "sum_wgg": _set(sgg, "sum_wgg", "mm2 s-2", "fit sum of w*g*g"),
+        "sum_wvv": _set(svv, "sum_wvv", "mm2 s-2", "fit sum of w*v*v"),
+    })
+    out.attrs = {"mu": "fixed at each run's mu", "law": "bare NDT (delta = 0)",
+                 "s_jam": float(s_jam or 0.0)}
+    if free_mu:
+        out = out.merge(_fit_free_mu(kin, c, w, used, dims))
+    return out
+
+
+def _lm_kernel(v, s, w, vv, c0, mu0, n_iter=60):
+    """Vectorised Levenberg–Marquardt for v = c·vv/μ²·S/(1−(S/μ)²) over (c, μ).
+
+    Shapes: v, s, w (..., obs); vv, c0, mu0 (...).  Returns c, μ, cov (..., 2, 2).
+    """
+    smax = np.max(np.where(w > 0, s, 0.0), axis=-1)
+    mu = np.maximum(mu0, smax * 1.001 + 1e-9)
+    c = np.where(np.isfinite(c0), c0, 0.05)
+    lam = np.full(c.shape, 1e-3)
+
+    def model(c, mu):
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            den = 1.0 - (s / mu[..., None]) ** 2
+            base = vv[..., None] / mu[..., None] ** 2 * s / den
+            f = c[..., None] * base
+            # d f / d mu
+            dmu = c[..., None] * vv[..., None] * s * (-2.0 / mu[..., None] ** 3 / den
+                                                      - 2.0 * s**2 / mu[..., None] ** 5 / den**2)
+        return f, base, dmu
+
+    def cost(c, mu):
+        f, _, _ = model(c, mu)
+        return np.sum(w * (v - f) ** 2, axis=-1)
+
+    cur = cost(c, mu)
+    for _ in range(n_iter):  # fixed iterations, vectorised over runs
+        f, jc, jm = model(c, mu)
+        r = v - f
+        a11 = np.sum(w * jc * jc, -1)
+        a12 = np.sum(w * jc * jm, -1)
+        a22 = np.sum(w * jm * jm, -1)
+        b1 = np.sum(w * jc * r, -1)
+        b2 = np.sum(w * jm * r, -1)
+        d11, d22 = a11 * (1 + lam), a22 * (1 + lam)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            det = d11 * d22 - a12 * a12
+            dc = (d22 * b1 - a12 * b2) / det
+            dm = (d11 * b2 - a12 * b1) / det
+        cn, mn = c + dc, mu + dm
+        valid = np.isfinite(cn) & np.isfinite(mn) & (mn > smax)
+        new = np.where(valid, cost(np.where(valid, cn, c), np.where(valid, mn, mu)), np.inf)
+        better = new < cur
+        c = np.where(better, cn, c)
+        mu = np.where(better, mn, mu)
+        cur = np.where(better, new, cur)
+        lam = np.where(better, lam / 3.0, lam * 4.0)
+    f, jc, jm = model(c, mu)
+    n = np.sum(w > 0, -1)
+    a11 = np.sum(w * jc * jc, -1)
+    a12 = np.sum(w * jc * jm, -1)
+    a22 = np.sum(w * jm * jm, -1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s2 = cur / (n - 2)
+        det = a11 * a22 - a12 * a12
+        cov = np.stack([np.stack([a22, -a12], -1), np.stack([-a12, a11], -1)], -2)
+        cov = cov * (s2 / det)[..., None, None]
+    bad = n < 3
+    c = np.where(bad, np.nan, c)
+    mu = np.where(bad, np.nan, mu)
+    cov = np.where(bad[..., None, None], np.nan, cov)
+    return c, mu, cov
+
+
+def _fit_free_mu(kin, c0, w, used, dims) -> xr.Dataset:
+    stacked = {"obs": dims}
+    v = kin["velocity"].where(used, 0.0).stack(stacked)
+    s = kin["slope"].where(used, 0.0).stack(stacked)
+    ww = w.stack(stacked)
+    c, mu, cov = xr.apply_ufunc(
+        _lm_kernel, v, s, ww, kin["v_vib"], c0, kin["mu"],
+        input_core_dims=[["obs"], ["obs"], ["obs"], [], [], []],
+        output_core_dims=[[], [], ["param", "param_"]],
+        dask="parallelized", output_dtypes=[float] * 3,
+        dask_gufunc_kwargs={"output_sizes": {"param": 2, "param_": 2}},
+    )
+    cov = cov.assign_coords(param=["c", "mu"], param_=["c", "mu"])
+    return xr.Dataset({
+        "c_free": _set(c, "c_free", "1", "relaxation efficiency c (NDT fit, mu free)"),
+        "mu_free": _set(mu, "mu_free", "1", "friction coefficient mu (NDT fit, mu free)"),
+        "covariance_free": _set(cov, "covariance_free", "1",
+                                "covariance of (c, mu) in the free-mu fit"),
+    })
+
+
+def by_condition(ds: xr.Dataset, points: Sequence[float] | None = None,
+                 window: float = DEFAULT_WINDOW, bins=None, *,
+                 s_jam: float | None = None) -> xr.Dataset:
+    """Return the per-condition summary of c (see :func:`ndt_xr.conditions.conditions`).
+
+    ``ds`` is a profiles dataset, a kinematics dataset or a :func:`fit_c` result merged
+    with run parameters.
+    """
+    from .conditions import conditions
+
+    if "sum_wvg" in ds.variables and "c" in ds.variables:
+        return conditions(ds)
+    kin = _as_kinematics(ds, points, window, bins)
+    return conditions(kin.merge(fit_c(kin, s_jam=s_jam)))
+
+
+def analyze(ds: xr.Dataset, points: Sequence[float] | None = None,
+            window: float = DEFAULT_WINDOW, bins=None, *, s_jam: float | None = None,
+            free_mu: bool = False) -> xr.Dataset:
+    """Return the whole analysis of a profiles dataset as one Dataset.
+
+    Contents: the kinematics (``q``, ``slope``, ``height``, ``velocity``; dims
+    (run, bin, point)), the per-run fit (:func:`fit_c`), run parameters (``v_vib``,
+    ``gamma``, ``mu``, ...), ``n_samples`` (finite h samples per run), the
+    per-condition summary (:func:`ndt_xr.conditions.conditions`, dim ``condition``) and
+    the overall ``c_mean``, ``c_std``, ``n_runs``.  Lazy on dask input.
+    """
+    from .conditions import conditions, overall
+
+    c = canonical(ds)
+    kin = kinematics(c, points, window, bins)
+    fit = fit_c(kin, s_jam=s_jam, free_mu=free_mu)
+    out = kin.merge(fit)
+    out["n_samples"] = _set(c["h"].count(("time", "r")), "n_samples", "1",
+                            "number of finite height samples of the run")
+    out = out.merge(conditions(out))
+    out = out.merge(overall(out))
+    out.attrs = {**kin.attrs, **fit.attrs, "title": "ndt-xr analysis",
+                 "source_schema": c.attrs.get("ndt_xr_schema", "")}
+    return out
