@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import typer
 
+from . import crater_cmd
 from . import simulate_cmd
 
 app = typer.Typer(
@@ -28,6 +29,7 @@ def _root(
 
 
 app.command("simulate")(simulate_cmd.simulate)
+app.command("crater")(crater_cmd.crater)
 
 
 def main() -> None:  # pragma: no cover - console entry point

@@ -14,6 +14,7 @@ from importlib.metadata import version as _version
 from . import accessor as _accessor  # noqa: F401  (registers ds.ndt)
 from .analysis import analyze, fit_c, flux, kinematics, slope, velocity
 from .compare import compare
+from .crater import CraterErasure, erased_crater, relax_crater, sweep
 from .errors import (
     CoordinateMismatchError,
     NDTError,
@@ -42,6 +43,7 @@ except PackageNotFoundError:  # running from a source tree that is not installed
 
 __all__ = [
     "CoordinateMismatchError",
+    "CraterErasure",
     "NDTError",
     "ParameterError",
     "ProfileIOError",
@@ -55,14 +57,17 @@ __all__ = [
     "compare",
     "disk_radius",
     "edge_height",
+    "erased_crater",
     "fit_c",
     "flux",
     "kinematics",
     "make_profiles",
     "open_profiles",
     "peak_acceleration",
+    "relax_crater",
     "save_profiles",
     "slope",
+    "sweep",
     "validate",
     "velocity",
     "vibration_velocity",

@@ -160,9 +160,8 @@ def _check(value: Any, physical_type: str, name: str) -> u.Quantity:
                 f"{physical_type}, e.g. astropy.units.Quantity({example!r})"
             )
     if not value.unit.is_equivalent(unit):
-        raise UnitError(
-            f"{name}: {value} is not a {physical_type} (unit {value.unit}); give e.g. {example!r}"
-        )
+        kind = "dimensionless" if physical_type == "dimensionless" else f"a {physical_type}"
+        raise UnitError(f"{name}: {value} is not {kind} (unit {value.unit}); give e.g. {example!r}")
     if not value.isscalar:
         raise ParameterError(f"{name}: give one value, not an array (use sweep() for many)")
     if not np.isfinite(value.value):
