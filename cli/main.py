@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from . import crater_cmd
-from . import simulate_cmd
+from . import analyze_cmd, compare_cmd, crater_cmd, import_cmd, plot_cmd, simulate_cmd
 
 app = typer.Typer(
     name="ndt-xr",
@@ -30,6 +29,10 @@ def _root(
 
 app.command("simulate")(simulate_cmd.simulate)
 app.command("crater")(crater_cmd.crater)
+app.command("analyze")(analyze_cmd.analyze)
+app.command("compare")(compare_cmd.compare)
+app.command("plot")(plot_cmd.plot)
+app.command("import")(import_cmd.import_)
 
 
 def main() -> None:  # pragma: no cover - console entry point

@@ -1,0 +1,204 @@
+"""``ndt-xr analyze``: fit the relaxation efficiency c per run, per condition, overall."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from ._common import emit_json, fail, one_line_errors
+
+
+def _floats(text: str | None, option: str) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        values = [float(x) for x in text.replace(";", ",").split(",") if x.strip()]
+    except ValueError:
+        raise fail(f"{option}: {text!r} is not a comma-separated list of numbers") from None
+    if not values:
+        raise fail(f"{option}: give at least one number")
+    return values
+
+
+def _open(files: list[Path], chunks: int | None):
+    import ndt_xr
+
+    if len(files) == 1 and "*" not in str(files[0]):
+        return ndt_xr.open_profiles(files[0], chunks=chunks)
+    try:
+        from ndt_xr.campaign import open_campaign
+    except ImportError:
+        raise fail("several files need ndt_xr.open_campaign, which this installation "
+                   "lacks; analyze one file at a time") from None
+    return open_campaign([str(f) for f in files], chunks=chunks or "auto")
+
+
+def _compute(result, progress: bool):
+    """Compute a lazy result, with a progress bar on the local scheduler."""
+    import dask
+
+    if not any(dask.is_dask_collection(v) for v in result.variables.values()):
+        return result.load()
+    try:
+        from distributed import get_client
+
+        client = get_client()
+    except (ImportError, ValueError):
+        client = None
+    if client is not None:
+        if progress:
+            from distributed import progress as dprogress
+
+            persisted = result.persist()
+            dprogress(persisted)
+            return persisted.compute()
+        return result.compute()
+    if progress:
+        from dask.diagnostics import ProgressBar
+
+        with ProgressBar(out=__import__("sys").stderr):
+            return result.compute()
+    return result.compute()
+
+
+def summary_json(result) -> dict:
+    """Return the JSON document of an analysis dataset (see the issue's schema)."""
+    import numpy as np
+
+    from ._common import with_unit
+
+    def label(v):
+        return v.item() if hasattr(v, "item") else v
+
+    def num(v):
+        v = float(v)
+        return v if np.isfinite(v) else None
+
+    materials = result["material"].values if "material" in result else None
+    runs = []
+    for i, run in enumerate(result["run"].values):
+        runs.append({
+            "run": label(run),
+            "material": str(materials[i]) if materials is not None else None,
+            "condition": int(result["condition_of_run"].values[i]),
+            "amplitude": with_unit(result["amplitude"].values[i], "mm"),
+            "frequency": with_unit(result["frequency"].values[i], "Hz"),
+            "mu": num(result["mu"].values[i]),
+            "gamma": num(result["gamma"].values[i]),
+            "v_vib": with_unit(result["v_vib"].values[i], "mm/s"),
+            "c": num(result["c"].values[i]),
+            "c_stderr": num(result["c_stderr"].values[i]),
+            "n_points": int(result["n_points"].values[i]),
+            "n_excluded_steep": int(result["n_excluded_steep"].values[i]),
+            "n_excluded_nonfinite": int(result["n_excluded_nonfinite"].values[i]),
+            "n_excluded_jammed": int(result["n_excluded_jammed"].values[i]),
+        })
+    conditions = []
+    for k in range(result.sizes["condition"]):
+        conditions.append({
+            "condition": k,
+            "material": str(result["condition_material"].values[k]),
+            "amplitude": with_unit(result["condition_amplitude"].values[k], "mm"),
+            "frequency": with_unit(result["condition_frequency"].values[k], "Hz"),
+            "gamma": num(result["condition_gamma"].values[k]),
+            "v_vib": with_unit(result["condition_v_vib"].values[k], "mm/s"),
+            "mu": num(result["condition_mu"].values[k]),
+            "c_mean": num(result["c_mean"].values[k]),
+            "c_std": num(result["c_std"].values[k]),
+            "c_sem": num(result["c_sem"].values[k]),
+            "c_pooled": num(result["c_pooled"].values[k]),
+            "c_pooled_stderr": num(result["c_pooled_stderr"].values[k]),
+            "n_runs": int(result["n_runs"].values[k]),
+        })
+    return {
+        "overall": {
+            "c_mean": num(result["overall_c_mean"]),
+            "c_std": num(result["overall_c_std"]),
+            "n_runs": int(result["overall_n_runs"]),
+        },
+        "conditions": conditions,
+        "runs": runs,
+        "analysis": {
+            "points": [with_unit(p, "mm") for p in result["point"].values],
+            "window": with_unit(result.attrs.get("window_mm", float("nan")), "mm"),
+            "bins": [[with_unit(a, "s"), with_unit(b, "s")]
+                     for a, b in zip(result["bin_start"].values, result["bin_end"].values,
+                                     strict=True)],
+            "mu": "fixed at each run's mu",
+        },
+    }
+
+
+def _table(result) -> str:
+    import numpy as np
+
+    def fmt(v, spec):
+        v = float(v)
+        return format(v, spec) if np.isfinite(v) else "nan"
+
+    lines = [f"{'cond':>4}  {'material':<16} {'A [mm]':>9} {'f [Hz]':>8} {'Gamma':>6} "
+             f"{'v_vib [mm/s]':>12} {'c':>8} {'± sd':>8} {'n':>3}"]
+    for k in range(result.sizes["condition"]):
+        lines.append(
+            f"{k:>4}  {str(result['condition_material'].values[k])[:16]:<16} "
+            f"{fmt(result['condition_amplitude'].values[k], '.4g'):>9} "
+            f"{fmt(result['condition_frequency'].values[k], '.4g'):>8} "
+            f"{fmt(result['condition_gamma'].values[k], '.3g'):>6} "
+            f"{fmt(result['condition_v_vib'].values[k], '.4g'):>12} "
+            f"{fmt(result['c_mean'].values[k], '.4f'):>8} "
+            f"{fmt(result['c_std'].values[k], '.4f'):>8} "
+            f"{int(result['n_runs'].values[k]):>3}")
+    lines.append("")
+    lines.append(f"overall c = {fmt(result['overall_c_mean'], '.4f')} ± "
+                 f"{fmt(result['overall_c_std'], '.4f')} (sd over "
+                 f"{int(result['overall_n_runs'])} runs; mu fixed at tan(theta_c))")
+    return "\n".join(lines)
+
+
+def analyze(
+    files: list[Path] = typer.Argument(..., help="Profiles netCDF file(s) (or a glob)."),
+    json_out: bool = typer.Option(False, "--json", help="Print one JSON document."),
+    out: Path | None = typer.Option(None, "--out", help="Write the analysis to this .nc file."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing --out."),
+    points: str | None = typer.Option(
+        None, "--points", help="Analysis points r' in mm, comma-separated [5,15,25,35]."),
+    window: float = typer.Option(10.0, "--window", help="Slope window Δr in mm."),
+    bins: str | None = typer.Option(
+        None, "--bins", help="'log' (default: 0.1*sqrt(2)^n s from t=0) or time edges in s, "
+        "comma-separated."),
+    s_jam: float | None = typer.Option(None, "--s-jam", help="Exclude slopes below this."),
+    chunks: int | None = typer.Option(
+        None, "--chunks", help="Runs per dask chunk (lazy, bounded memory)."),
+    progress: bool = typer.Option(False, "--progress", help="Show a progress bar."),
+) -> None:
+    """Fit c of the NDT law per run, per condition (mean ± sd of repeats) and overall."""
+    with one_line_errors():
+        import numpy as np
+
+        import ndt_xr
+        from ndt_xr.io import atomic_to_netcdf
+
+        point_list = _floats(points, "--points")
+        if bins is None or bins.strip().lower() == "log":
+            bin_spec = None
+        else:
+            bin_spec = _floats(bins, "--bins")
+        ds = _open(files, chunks)
+        result = ndt_xr.analyze(ds, point_list, window, bin_spec, s_jam=s_jam)
+        result = _compute(result, progress)
+        empty = result["run"].values[np.asarray(result["n_samples"].values) == 0]
+        if empty.size:
+            raise ndt_xr.ProfileSchemaError(
+                f"h: is all NaN for run(s) {', '.join(str(x) for x in empty)}; "
+                "drop those runs with ds.drop_sel(run=[...])")
+        if out is not None:
+            enc = {name: {"_FillValue": None} for name in result.coords
+                   if result[name].dtype.kind == "f"}
+            atomic_to_netcdf(result, out, overwrite=overwrite, encoding=enc)
+        if json_out:
+            emit_json(summary_json(result))
+        else:
+            typer.echo(_table(result))
+            if out is not None:
+                typer.echo(f"analysis written to {out}")

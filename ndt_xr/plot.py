@@ -1,0 +1,202 @@
+"""The paper's figures drawn from the user's datasets (matplotlib, headless).
+
+Each function returns a :class:`matplotlib.figure.Figure` built without pyplot (so no
+display is needed; ``fig.savefig(path)`` renders with Agg):
+
+========================= ============================================================
+:func:`profiles`          Fig. 2(c): h(r) of one run at a few times
+:func:`flux_vs_slope`     Fig. 3(a): q against |∇h|, coloured by analysis point
+:func:`collapse`          Fig. 3(b): q/h against |∇h| with the fitted NDT curve
+:func:`c_vs_vvib`         Fig. 3(c): c per run against v_vib, mean ± 1σ
+:func:`measured_vs_simulated` Fig. 4: measured and simulated profiles of one run
+========================= ============================================================
+
+Functions that need the analysis accept either a profiles dataset (analysed here) or
+the output of :func:`ndt_xr.analyze`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import xarray as xr
+from matplotlib.figure import Figure
+
+from .law import phi
+
+__all__ = ["KINDS", "c_vs_vvib", "collapse", "flux_vs_slope", "measured_vs_simulated",
+           "profiles", "save"]
+
+#: Figure kinds of :func:`save` / ``ndt-xr plot --kind``.
+KINDS = ("profiles", "flux", "collapse", "c-vs-vvib", "compare")
+PAPER_TIMES = (0.0, 0.26, 0.5, 1.0, 2.0, 3.0, 5.0)
+
+
+def _analysis(ds: xr.Dataset) -> xr.Dataset:
+    if "velocity" in ds.variables and "c" in ds.variables:
+        return ds.load()
+    from .analysis import analyze
+
+    return analyze(ds).load()
+
+
+def _run_index(ds: xr.Dataset, run) -> int:
+    if run is None:
+        return 0
+    labels = [str(v) for v in ds["run"].values]
+    if str(run) not in labels:
+        from .errors import ParameterError
+
+        raise ParameterError(f"run: {run!r} is not in the dataset (runs: {', '.join(labels[:6])}"
+                             f"{', ...' if len(labels) > 6 else ''})")
+    return labels.index(str(run))
+
+
+def _figure() -> tuple[Figure, object]:
+    fig = Figure(figsize=(5.0, 3.8), layout="constrained")
+    return fig, fig.add_subplot()
+
+
+def profiles(ds: xr.Dataset, run=None, times: Sequence[float] = PAPER_TIMES) -> Figure:
+    """Fig. 2(c): radial profiles h(r) of one run at the sample times nearest ``times``."""
+    from .schema import canonical
+
+    c = canonical(ds)
+    i = _run_index(c, run)
+    fig, ax = _figure()
+    t = c["time"].values
+    chosen = sorted({int(np.argmin(np.abs(t - x))) for x in times})
+    h = c["h"].isel(run=i).values
+    for j in chosen:
+        ax.plot(c["r"].values, h[j], color="k", lw=1)
+        ax.annotate(f"{t[j]:g} s", (c["r"].values[0], h[j][np.isfinite(h[j])][:1].max(
+            initial=0.0)), fontsize=7, ha="left", va="bottom")
+    ax.set_xlabel("r [mm]")
+    ax.set_ylabel("h [mm]")
+    ax.set_title(f"run {c['run'].values[i]}")
+    return fig
+
+
+def flux_vs_slope(ds: xr.Dataset, run=None) -> Figure:
+    """Fig. 3(a): flux q against slope, colours = analysis points; line at μ."""
+    a = _analysis(ds)
+    fig, ax = _figure()
+    sel = a if run is None else a.isel(run=[_run_index(a, run)])
+    for k, p in enumerate(sel["point"].values):
+        ax.scatter(sel["slope"].isel(point=k).values.ravel(),
+                   sel["q"].isel(point=k).values.ravel(), s=10, label=f"r = {p:g} mm")
+    for mu in np.unique(sel["mu"].values):
+        ax.axvline(mu, color="k", lw=1)
+    ax.set_xlabel("|∇h|")
+    ax.set_ylabel("q [mm²/s]")
+    ax.legend(fontsize=7)
+    return fig
+
+
+def collapse(ds: xr.Dataset, run=None) -> Figure:
+    """Fig. 3(b): q/h against slope with the NDT curve of the fitted (pooled) c.
+
+    The curve uses the mean μ and v_vib of the runs shown; with several conditions
+    the velocities are scaled by each run's v_vib/μ² onto one curve φ(S).
+    """
+    a = _analysis(ds)
+    sel = a if run is None else a.isel(run=[_run_index(a, run)])
+    fig, ax = _figure()
+    single = np.unique(sel["v_vib"].values).size == 1 and np.unique(sel["mu"].values).size == 1
+    scale = xr.ones_like(sel["v_vib"]) if single else sel["mu"] ** 2 / sel["v_vib"]
+    for k, p in enumerate(sel["point"].values):
+        ax.scatter(sel["slope"].isel(point=k).values.ravel(),
+                   (sel["velocity"].isel(point=k) * scale).values.ravel(), s=10,
+                   label=f"r = {p:g} mm")
+    svg, sgg = float(sel["sum_wvg"].sum()), float(sel["sum_wgg"].sum())
+    c = svg / sgg if sgg > 0 else np.nan
+    mu = float(sel["mu"].mean())
+    s = np.linspace(0.0, 0.97 * mu, 200)
+    factor = float(sel["v_vib"].mean()) / mu**2 if single else 1.0
+    ax.plot(s, c * factor * phi(s, mu, delta=0.0), "k--", label=f"NDT fit, c = {c:.3f}")
+    ax.axvline(mu, color="k", lw=1)
+    ax.set_xlabel("|∇h|")
+    ax.set_ylabel("q/h [mm/s]" if single else "(q/h)·μ²/v_vib")
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=7)
+    return fig
+
+
+def c_vs_vvib(ds: xr.Dataset) -> Figure:
+    """Fig. 3(c): c per run against v_vib; colour = frequency, marker = material."""
+    a = _analysis(ds)
+    fig, ax = _figure()
+    mats = a["material"].values.astype(str) if "material" in a else np.full(a.sizes["run"], "")
+    markers = "osD^v<>ph*"
+    freq = a["frequency"].values
+    for k, m in enumerate(dict.fromkeys(mats)):
+        sel = mats == m
+        sc = ax.scatter(a["v_vib"].values[sel], a["c"].values[sel], c=freq[sel],
+                        marker=markers[k % len(markers)], cmap="viridis",
+                        vmin=freq.min(), vmax=freq.max(), label=m or None, s=18)
+    mean, std = float(a["overall_c_mean"]), float(a["overall_c_std"])
+    ax.axhline(mean, color="k", lw=1)
+    for sgn in (-1, 1):
+        ax.axhline(mean + sgn * std, color="k", lw=1, ls="--")
+    ax.set_xscale("log")
+    ax.set_xlabel("v_vib [mm/s]")
+    ax.set_ylabel("c")
+    fig.colorbar(sc, ax=ax, label="f [Hz]")
+    if any(mats):
+        ax.legend(fontsize=7)
+    ax.set_title(f"c = {mean:.3f} ± {std:.3f}")
+    return fig
+
+
+def measured_vs_simulated(measured: xr.Dataset, simulated: xr.Dataset, run=None,
+                          times: Sequence[float] = PAPER_TIMES) -> Figure:
+    """Fig. 4: measured (points) and simulated (lines) profiles of one run."""
+    from .compare import shared_indices
+    from .schema import canonical
+
+    a, b = canonical(measured), canonical(simulated)
+    idx = shared_indices(a, b)
+    i = _run_index(a, run)
+    if i not in idx["run"][0]:
+        from .errors import CoordinateMismatchError
+
+        raise CoordinateMismatchError(f"run {a['run'].values[i]} is not in the simulated data")
+    ib = idx["run"][1][list(idx["run"][0]).index(i)]
+    fig, ax = _figure()
+    ta, tb = idx["time"]
+    tv = a["time"].values[ta]
+    chosen = sorted({int(np.argmin(np.abs(tv - x))) for x in times})
+    for n, j in enumerate(chosen):
+        colour = f"C{n % 10}"
+        ax.plot(a["r"].values, a["h"].isel(run=i, time=ta[j]).values, ".", ms=2, color=colour,
+                label=f"{tv[j]:g} s")
+        ax.plot(b["r"].values, b["h"].isel(run=ib, time=tb[j]).values, "-", lw=1, color=colour)
+    ax.set_xlabel("r [mm]")
+    ax.set_ylabel("h [mm]")
+    ax.set_title(f"run {a['run'].values[i]}: measured (dots), NDT model (lines)")
+    ax.legend(fontsize=7)
+    return fig
+
+
+def save(kind: str, ds: xr.Dataset, path, other: xr.Dataset | None = None, run=None,
+         dpi: int = 150):
+    """Draw figure ``kind`` (one of :data:`KINDS`) and write it to ``path``."""
+    from .errors import ParameterError
+
+    if kind == "profiles":
+        fig = profiles(ds, run)
+    elif kind == "flux":
+        fig = flux_vs_slope(ds, run)
+    elif kind == "collapse":
+        fig = collapse(ds, run)
+    elif kind == "c-vs-vvib":
+        fig = c_vs_vvib(ds)
+    elif kind == "compare":
+        if other is None:
+            raise ParameterError("compare: give the simulated profiles as well")
+        fig = measured_vs_simulated(ds, other, run)
+    else:
+        raise ParameterError(f"kind: {kind!r} is not one of {', '.join(KINDS)}")
+    fig.savefig(path, dpi=dpi)
+    return path
