@@ -1,0 +1,193 @@
+"""Builders of ``like`` datasets for :func:`ndt_xr.simulate`.
+
+Each returns a canonical profiles dataset whose first time slice is the initial
+profile (later slices are NaN: nothing has been measured there), whose ``time`` holds
+the output times and ``r`` the output radii.  Parameters given as arrays make one run
+per element (they broadcast against each other).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from .errors import ParameterError
+from .schema import canonical, make_profiles
+
+__all__ = ["CANONICAL_SCENE", "cone", "initial_from", "paper_pile"]
+
+#: The canonical scene of the project's tests and benchmarks: the paper's Fig. 2(c)/4
+#: conditions (Material 1, A = 0.04 mm, f = 200 Hz, Γ ≈ 6, r0 = 40 mm), h0 = 1 mm,
+#: c = 0.068 (the paper's mean), initial h − h0 ∝ r0^1.6 − r^1.6 with maximum slope 0.9μ.
+CANONICAL_SCENE = {
+    "r0": 40.0, "h0": 1.0, "mu": 0.45, "amplitude": 0.04, "frequency": 200.0,
+    "p": 1.6, "max_slope": 0.9 * 0.45, "dr": 0.5, "t_end": 5.0, "dt_out": 0.1, "c": 0.068,
+}
+
+
+def _axes(r0: float, dr: float, t_end: float, dt_out: float):
+    if not (dr > 0 and t_end > 0 and dt_out > 0 and r0 > 0):
+        raise ParameterError("r0, dr, t_end and dt_out must be positive")
+    n = max(2, round(r0 / dr))
+    r = np.linspace(0.0, r0, n + 1)
+    m = max(1, round(t_end / dt_out))
+    time = np.linspace(0.0, t_end, m + 1)
+    return r, time
+
+
+def _runs(**params):
+    arrays = np.broadcast_arrays(*[np.atleast_1d(np.asarray(v, dtype=float))
+                                   for v in params.values()])
+    return dict(zip(params, arrays, strict=True))
+
+
+def _assemble(h_init, r, time, p, material, run, attrs):
+    n_run = h_init.shape[0]
+    h = np.full((n_run, time.size, r.size), np.nan)
+    h[:, 0] = h_init
+    return make_profiles(h, r, time, amplitude=p["amplitude"], frequency=p["frequency"],
+                         mu=p["mu"], run=run, material=material, r0=p["r0"][0]
+                         if np.all(p["r0"] == p["r0"][0]) else p["r0"],
+                         h0=p["h0"], attrs=attrs)
+
+
+def paper_pile(
+    *,
+    r0: float = 40.0,
+    h0=1.0,
+    mu=0.45,
+    amplitude=0.04,
+    frequency=200.0,
+    p: float = 1.6,
+    height=None,
+    max_slope=None,
+    dr: float = 0.5,
+    t_end: float = 5.0,
+    dt_out: float = 0.1,
+    material=None,
+    run=None,
+) -> xr.Dataset:
+    """The paper's initial pile, ``h − h0 = a·(r0^p − r^p)`` (Fig. 4 caption, p = 1.6).
+
+    The prefactor ``a`` comes from the centre height ``height`` (h at r = 0) or from the
+    maximum slope ``max_slope = a·p·r0^(p−1)`` (reached at the edge); by default the
+    maximum slope is 0.9μ (the canonical scene).
+
+    Parameters
+    ----------
+    r0 : float
+        Disk radius, mm (one value for all runs).
+    h0 : float or array_like
+        Outflow layer at the edge, mm.
+    mu, amplitude, frequency : float or array_like
+        μ = tan θc; vibration amplitude (mm) and frequency (Hz).
+    p : float
+        Shape exponent (1.6 in the paper).
+    height, max_slope : float or array_like, optional
+        Centre height (mm) or maximum slope (dimensionless); give at most one.
+    dr, t_end, dt_out : float
+        Output radius spacing (mm), last output time (s) and output interval (s).
+    material, run : array_like, optional
+        Material names and run labels.
+
+    Returns
+    -------
+    xarray.Dataset
+        A canonical ``like`` dataset.
+
+    Examples
+    --------
+    >>> like = paper_pile()
+    >>> float(like.h.isel(run=0, time=0, r=-1))
+    1.0
+    >>> s = -like.h.isel(run=0, time=0).differentiate("r")
+    >>> round(float(s.max()) / 0.45, 2)   # ≈ 0.9 μ at the edge (one-sided difference)
+    0.89
+    """
+    if height is not None and max_slope is not None:
+        raise ParameterError("give either height or max_slope, not both")
+    par = _runs(h0=h0, mu=mu, amplitude=amplitude, frequency=frequency, r0=r0,
+                size=height if height is not None else (max_slope if max_slope is not None
+                                                        else np.nan))
+    r, time = _axes(r0, dr, t_end, dt_out)
+    if height is not None:
+        a = (par["size"] - par["h0"]) / r0**p
+        if np.any(a <= 0):
+            raise ParameterError("height must exceed h0")
+    else:
+        slope = 0.9 * par["mu"] if max_slope is None else par["size"]
+        if np.any(slope <= 0):
+            raise ParameterError("max_slope must be positive")
+        a = slope / (p * r0 ** (p - 1.0))
+    h_init = par["h0"][:, None] + a[:, None] * (r0**p - r[None, :] ** p)
+    attrs = {"title": "paper pile h - h0 ~ r0^p - r^p (Tsuji et al. 2018, Fig. 4)",
+             "scene": "paper_pile", "scene_p": p}
+    return _assemble(h_init, r, time, par, material, run, attrs)
+
+
+def cone(
+    slope,
+    *,
+    r0: float = 40.0,
+    h0=1.0,
+    mu=0.45,
+    amplitude=0.04,
+    frequency=200.0,
+    dr: float = 0.5,
+    t_end: float = 5.0,
+    dt_out: float = 0.1,
+    material=None,
+    run=None,
+) -> xr.Dataset:
+    """A cone of constant slope, ``h = h0 + slope·(r0 − r)``.
+
+    Parameters
+    ----------
+    slope : float or array_like
+        Cone slope |∂h/∂r| (dimensionless), e.g. ``1.2 * mu`` for an over-steep pile.
+    Other parameters
+        As in :func:`paper_pile`.
+
+    Returns
+    -------
+    xarray.Dataset
+        A canonical ``like`` dataset.
+    """
+    par = _runs(slope=slope, h0=h0, mu=mu, amplitude=amplitude, frequency=frequency, r0=r0)
+    if np.any(par["slope"] <= 0):
+        raise ParameterError("slope must be positive")
+    r, time = _axes(r0, dr, t_end, dt_out)
+    h_init = par["h0"][:, None] + par["slope"][:, None] * (r0 - r[None, :])
+    attrs = {"title": "cone h = h0 + slope (r0 - r)", "scene": "cone"}
+    return _assemble(h_init, r, time, par, material, run, attrs)
+
+
+def initial_from(measured: xr.Dataset) -> xr.Dataset:
+    """Return ``measured`` with gaps (NaN) of its first time slice filled, for simulation.
+
+    Gaps are filled by linear interpolation in r between the nearest finite samples
+    (constant beyond the outermost ones).  Coordinates and parameters are unchanged, so
+    ``simulate(initial_from(measured), c)`` lines up with ``measured``.  The number of
+    filled samples is recorded in the attribute ``initial_samples_filled``.
+
+    Raises
+    ------
+    ProfileSchemaError
+        ``measured`` is not a valid profiles dataset.
+    """
+    ds = canonical(measured).load()
+    first = ds["h"].isel(time=0).values.copy()
+    r = ds["r"].values
+    filled = 0
+    for i in range(first.shape[0]):  # per run at set-up only
+        bad = np.isnan(first[i])
+        if bad.any():
+            good = ~bad
+            first[i, bad] = np.interp(r[bad], r[good], first[i, good])
+            filled += int(bad.sum())
+    h = ds["h"].values.copy()
+    h[:, 0] = first
+    out = ds.copy()
+    out["h"] = (("run", "time", "r"), h, dict(ds["h"].attrs))
+    out.attrs["initial_samples_filled"] = filled
+    return out

@@ -1,0 +1,326 @@
+"""``simulate(like, c)``: the NDT relaxation of piles, labels in, labels out.
+
+The simulator takes a profiles dataset as a template — initial profile, output times,
+output radii and per-run parameters — and returns a profiles dataset on the same
+coordinates, so that ``measured.h - simulated.h`` lines up run by run, time by time,
+radius by radius.  The numerics live in :mod:`ndt_xr.solver`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+from numpy.typing import NDArray
+
+from . import law as _law
+from .errors import ParameterError
+from .schema import canonical, disk_radius, edge_height, vibration_velocity
+from .solver import METHODS, Grid, Problem, solve
+
+__all__ = ["ACCURACY_PRESETS", "AccuracySetting", "simulate"]
+
+
+@dataclass(frozen=True)
+class AccuracySetting:
+    """Numerical setting of one accuracy preset.
+
+    Attributes
+    ----------
+    resolution : float
+        Target node spacing of the solver grid, mm.
+    rtol, atol : float
+        Local error tolerances of the adaptive integrator (atol in mm).
+    """
+
+    resolution: float
+    rtol: float
+    atol: float
+
+
+#: Accuracy presets.  On the canonical scene (docs/benchmarks.md) "default" is within
+#: ~1e-4 mm of a converged solution, "fast" within ~1e-3 mm (like the paper's explicit
+#: scheme) and "reference" within ~1e-6 mm.  ``resolution``/``rtol``/``atol`` given
+#: explicitly override the preset.
+ACCURACY_PRESETS: dict[str, AccuracySetting] = {
+    "fast": AccuracySetting(resolution=0.5, rtol=1e-3, atol=1e-5),
+    "default": AccuracySetting(resolution=0.25, rtol=1e-5, atol=1e-7),
+    "reference": AccuracySetting(resolution=0.05, rtol=1e-8, atol=1e-10),
+}
+
+#: The paper's explicit scheme: dr = 0.5 mm, dt = 1e-5 s (Tsuji et al. 2018, Fig. 4 caption).
+PAPER_RESOLUTION_MM = 0.5
+PAPER_TIME_STEP_S = 1e-5
+
+
+def _per_run(value, ds: xr.Dataset, name: str) -> NDArray[np.float64]:
+    n = ds.sizes["run"]
+    if isinstance(value, xr.DataArray):
+        if value.ndim == 0:
+            arr = np.full(n, float(value))
+        else:
+            if "run" not in value.dims or value.ndim != 1:
+                raise ParameterError(f"{name}: a DataArray must have the single dim 'run'")
+            try:
+                arr = value.sel(run=ds["run"].values).values.astype(float)
+            except KeyError as exc:
+                raise ParameterError(
+                    f"{name}: its run labels do not cover the dataset's runs; "
+                    "give one value per run of `like`"
+                ) from exc
+    else:
+        arr = np.asarray(value, dtype=float)
+        if arr.ndim == 0:
+            arr = np.full(n, float(arr))
+        elif arr.shape != (n,):
+            raise ParameterError(f"{name}: got {arr.size} values for {n} runs; give one per run")
+    return arr
+
+
+def _uniform_intervals(r: NDArray, r0: float) -> int | None:
+    """Return M if ``r`` is 0, r0/M, ..., r0 (to rounding), else None."""
+    if r.size < 2 or abs(r[0]) > 1e-9 * r0 or abs(r[-1] - r0) > 1e-9 * r0:
+        return None
+    m = r.size - 1
+    if np.max(np.abs(r - np.linspace(0.0, r0, m + 1))) > 1e-9 * r0:
+        return None
+    return m
+
+
+def _node_count(r_out: NDArray, r0: NDArray, resolution: float) -> int:
+    target = int(math.ceil(float(np.max(r0)) / resolution - 1e-9))
+    target = max(target, 4)
+    if np.allclose(r0, r0[0]):
+        m = _uniform_intervals(r_out, float(r0[0]))
+        if m is not None:
+            # make output radii solver nodes: no interpolation error at all
+            return m * max(1, int(math.ceil(target / m - 1e-9)))
+    return target
+
+
+def _to_nodes(h_first: NDArray, r: NDArray, nodes: NDArray) -> NDArray:
+    """Interpolate initial profiles (run, r) onto solver nodes (run, n+1) monotonically."""
+    from scipy.interpolate import PchipInterpolator
+
+    out = np.empty(nodes.shape)
+    for i in range(h_first.shape[0]):  # once per run at set-up, not in the time loop
+        interp = PchipInterpolator(r, h_first[i], extrapolate=False)
+        values = interp(np.clip(nodes[i], r[0], r[-1]))
+        out[i] = values
+    return out
+
+
+def _from_nodes(h_nodes: NDArray, nodes: NDArray, r_out: NDArray, r0: NDArray) -> NDArray:
+    """Return node values (run, time, n+1) at ``r_out`` (NaN beyond r0), shape (run, time, r)."""
+    from scipy.interpolate import PchipInterpolator
+
+    n_run, n_time, _ = h_nodes.shape
+    out = np.full((n_run, n_time, r_out.size), np.nan)
+    for value in np.unique(r0):  # one interpolation per distinct disk radius
+        runs = np.flatnonzero(r0 == value)
+        x = nodes[runs[0]]
+        inside = r_out <= value * (1 + 1e-12)
+        exact = np.isclose(r_out[inside][:, None], x[None, :], rtol=0, atol=1e-9 * value)
+        if np.all(exact.any(axis=1)):
+            idx = np.argmax(exact, axis=1)
+            out[np.ix_(runs, np.arange(n_time), np.flatnonzero(inside))] = h_nodes[runs][..., idx]
+        else:
+            interp = PchipInterpolator(x, h_nodes[runs], axis=-1, extrapolate=False)
+            out[np.ix_(runs, np.arange(n_time), np.flatnonzero(inside))] = interp(r_out[inside])
+    return out
+
+
+def simulate(
+    like: xr.Dataset,
+    c,
+    *,
+    accuracy: str = "default",
+    method: str = "rosenbrock",
+    resolution: float | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    dt: float = PAPER_TIME_STEP_S,
+    delta: float = _law.DEFAULT_DELTA,
+    law: str = "ndt",
+    s_jam=0.0,
+    modulation: Callable[[NDArray], NDArray] | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> xr.Dataset:
+    """Simulate the NDT relaxation of every run of ``like``.
+
+    Parameters
+    ----------
+    like : xarray.Dataset
+        Any valid profiles dataset (any compatible units).  Its first time slice is each
+        run's initial profile (no NaN allowed there: see
+        :func:`ndt_xr.scenes.initial_from`), ``time`` the output times, ``r`` the
+        output radii, and ``amplitude``, ``frequency``, ``mu``, ``r0``, ``h0`` the
+        per-run parameters.
+    c : float, array_like or xarray.DataArray
+        Relaxation efficiency (dimensionless, ≥ 0), scalar or one per run.
+    accuracy : {"fast", "default", "reference"}
+        Numerical preset (see :data:`ACCURACY_PRESETS`).
+    method : {"rosenbrock", "bdf", "radau", "euler"}
+        Time integrator; ``"euler"`` is the paper's explicit scheme (dt = 1e-5 s,
+        dr = 0.5 mm unless ``resolution`` is given) and refuses unstable steps.
+    resolution : float, optional
+        Target node spacing of the solver grid, mm (overrides the preset).
+    rtol, atol : float, optional
+        Local error tolerances (atol in mm), overriding the preset.
+    dt : float
+        Time step of ``method="euler"``, s.
+    delta : float, default 0.01
+        Regularisation width: the law is continued linearly beyond (1 − δ)μ.
+    law : {"ndt", "linear", "ndt-jam"}
+        Transport law (see :func:`ndt_xr.law.phi`).
+    s_jam : float or array_like
+        Jamming slope for ``law="ndt-jam"`` (dimensionless, per run allowed).
+    modulation : callable, optional
+        ``g(t)`` (t in s, array in, array out, ≥ 0): the vibration velocity becomes
+        ``v_vib·g(t)``, for shaking that varies in time.
+    progress : callable, optional
+        Called with the completed fraction (0..1) during the integration.
+
+    Returns
+    -------
+    xarray.Dataset
+        A canonical profiles dataset on ``like``'s coordinates with ``h`` simulated
+        (NaN for radii beyond r0), the parameters, ``c`` (run), ``outflow_volume``
+        (run, time) [mm³], ``volume`` (run, time) [mm³], ``regularised_time`` (run) [s],
+        and provenance attributes.
+
+    Raises
+    ------
+    ProfileSchemaError
+        ``like`` is not a valid profiles dataset.
+    ParameterError
+        Bad parameters (negative c, NaN initial heights, h0 above the pile, ...).
+    StabilityError
+        ``method="euler"`` with a step above its stability bound.
+
+    Examples
+    --------
+    >>> import ndt_xr
+    >>> like = ndt_xr.paper_pile(t_end=1.0)
+    >>> sim = ndt_xr.simulate(like, c=0.068)
+    >>> sim.h.dims, sim.h.attrs["units"]
+    (('run', 'time', 'r'), 'mm')
+    >>> bool((sim.h.isel(time=-1) <= sim.h.isel(time=0)).sel(r=0).all())
+    True
+    """
+    ds = canonical(like)
+    if accuracy not in ACCURACY_PRESETS:
+        raise ParameterError(
+            f"accuracy {accuracy!r} is unknown; choose one of {', '.join(ACCURACY_PRESETS)}"
+        )
+    if method not in METHODS:
+        raise ParameterError(f"method {method!r} is unknown; choose one of {', '.join(METHODS)}")
+    if law not in _law.LAWS:
+        raise ParameterError(f"law {law!r} is unknown; choose one of {', '.join(_law.LAWS)}")
+    if not 0.0 <= delta < 0.5:
+        raise ParameterError(f"delta = {delta!r}; the regularisation width must be in [0, 0.5)")
+    preset = ACCURACY_PRESETS[accuracy]
+    if resolution is None:
+        resolution = PAPER_RESOLUTION_MM if method == "euler" else preset.resolution
+    rtol = preset.rtol if rtol is None else float(rtol)
+    atol = preset.atol if atol is None else float(atol)
+    if not (resolution > 0 and rtol > 0 and atol > 0):
+        raise ParameterError("resolution, rtol and atol must be positive")
+
+    c_run = _per_run(c, ds, "c")
+    if not np.all(np.isfinite(c_run)) or np.any(c_run < 0):
+        raise ParameterError(f"c = {c_run.min():g}: the relaxation efficiency must be finite "
+                             "and ≥ 0 (the paper finds 0.068 ± 0.014)")
+    s_jam_run = _per_run(s_jam, ds, "s_jam")
+    mu = ds["mu"].values.astype(float)
+    if law == "ndt-jam" and np.any((s_jam_run < 0) | (s_jam_run >= (1 - delta) * mu)):
+        raise ParameterError("s_jam must satisfy 0 ≤ s_jam < (1 − δ)μ for every run")
+    r0 = disk_radius(ds).values
+    h0 = edge_height(ds).values
+    v_vib = vibration_velocity(ds).values
+    r_out = ds["r"].values
+    t_out = ds["time"].values
+    if np.any(r_out[0] > r0):
+        raise ParameterError("r: every radius lies beyond r0; the grid must cover the disk")
+
+    h_first = ds["h"].isel(time=0).values.astype(float)
+    inside = r_out <= np.max(r0) * (1 + 1e-12)
+    if np.any(np.isnan(h_first[:, inside])):
+        raise ParameterError(
+            "h: the first time slice (the initial profile) has NaN samples; fill them "
+            "first, e.g. like = ndt_xr.initial_from(measured)"
+        )
+    peak = np.nanmax(h_first, axis=1)
+    if np.any(h0 > peak + 1e-12):
+        raise ParameterError(
+            f"h0 = {h0.max():g} mm lies above the initial pile (max {peak.min():g} mm); "
+            "the outflow layer must be thinner than the pile"
+        )
+    if np.any(h_first[:, inside] < 0):
+        raise ParameterError("h: the initial profile has negative heights; heights are ≥ 0")
+
+    n = _node_count(r_out, r0, resolution)
+    grid = Grid(r0=r0.astype(float), n=n)
+    h_nodes0 = _to_nodes(h_first[:, inside], r_out[inside], grid.nodes)
+    problem = Problem(
+        grid=grid,
+        mobility=_law.mobility(c_run, v_vib, mu),
+        mu=mu,
+        h_edge=h0.astype(float),
+        delta=float(delta),
+        law=law,
+        s_jam=s_jam_run,
+        modulation=modulation,
+    )
+    result = solve(problem, h_nodes0[:, :-1], t_out, method=method, rtol=rtol, atol=atol,
+                   dt=dt, progress=progress)
+    h_sim = _from_nodes(result.h, grid.nodes, r_out, r0)
+    return _as_dataset(ds, h_sim, result, c_run, dict(
+        method=method, accuracy=accuracy, resolution=float(np.max(grid.dr)), n=n,
+        rtol=rtol, atol=atol, dt=dt, delta=delta, law=law, modulated=modulation is not None,
+    ))
+
+
+def _as_dataset(ds: xr.Dataset, h_sim: NDArray, result, c_run: NDArray, setting: dict) -> xr.Dataset:
+    from . import __version__
+
+    keep = [v for v in ("amplitude", "frequency", "mu", "material", "r0", "h0") if v in ds]
+    out = ds[keep].copy().assign_coords(time=ds["time"], r=ds["r"])
+    out["h"] = (("run", "time", "r"), h_sim, dict(ds["h"].attrs))
+    out["c"] = ("run", c_run, {"units": "1", "long_name": "relaxation efficiency c"})
+    out["outflow_volume"] = (("run", "time"), result.outflow, {
+        "units": "mm3", "long_name": "volume that left over the disk edge since the first time",
+    })
+    out["volume"] = (("run", "time"), result.volume, {
+        "units": "mm3", "long_name": "pile volume above the plate (solver grid)",
+    })
+    out["regularised_time"] = ("run", result.regularised_time, {
+        "units": "s",
+        "long_name": "time during which some slope exceeded (1 - delta) mu (regularised law)",
+    })
+    stats = result.stats
+    out.attrs = {
+        "title": "NDT relaxation simulated by ndt-xr",
+        "source": f"ndt_xr.simulate (ndt-xr {__version__})",
+        "references": "Tsuji, Otsuki & Katsuragi, Phys. Rev. Lett. 120, 128001 (2018)",
+        "Conventions": "CF-1.10",
+        "ndt_xr_schema": ds.attrs.get("ndt_xr_schema", ""),
+        "simulation_method": setting["method"],
+        "simulation_accuracy": setting["accuracy"],
+        "simulation_law": setting["law"],
+        "simulation_resolution_mm": setting["resolution"],
+        "simulation_nodes": int(setting["n"] + 1),
+        "simulation_rtol": setting["rtol"],
+        "simulation_atol_mm": setting["atol"],
+        "simulation_dt_s": setting["dt"] if setting["method"] == "euler" else float("nan"),
+        "simulation_regularisation_delta": setting["delta"],
+        "simulation_regularisation": "phi continued by its tangent beyond (1 - delta) mu",
+        "simulation_modulated": int(setting["modulated"]),
+        "simulation_steps": int(stats["steps"]),
+        "simulation_rejected_steps": int(stats["rejected"]),
+        "ndt_xr_version": __version__,
+    }
+    return canonical(out)
