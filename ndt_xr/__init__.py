@@ -26,6 +26,7 @@ from .errors import (
     UnitError,
 )
 from .io import open_profiles, save_profiles
+from .scenes import CANONICAL_SCENE, cone, initial_from, paper_pile
 from .schema import (
     canonical,
     disk_radius,
@@ -35,6 +36,7 @@ from .schema import (
     validate,
     vibration_velocity,
 )
+from .simulate import ACCURACY_PRESETS, simulate
 
 try:
     __version__ = _version("ndt-xr")
@@ -42,6 +44,8 @@ except PackageNotFoundError:  # running from a source tree that is not installed
     __version__ = "0.0.0+unknown"
 
 __all__ = [
+    "ACCURACY_PRESETS",
+    "CANONICAL_SCENE",
     "CoordinateMismatchError",
     "CraterErasure",
     "NDTError",
@@ -54,18 +58,22 @@ __all__ = [
     "__version__",
     "analyze",
     "canonical",
+    "cone",
     "compare",
     "disk_radius",
     "edge_height",
+    "initial_from",
     "erased_crater",
     "fit_c",
     "flux",
     "kinematics",
     "make_profiles",
     "open_profiles",
+    "paper_pile",
     "peak_acceleration",
     "relax_crater",
     "save_profiles",
+    "simulate",
     "slope",
     "sweep",
     "validate",
