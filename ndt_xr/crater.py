@@ -820,7 +820,8 @@ def relax_crater(
             notes=(*notes, f"not simulated: {estimate.reason}"),
         )
 
-    import ndt_xr
+    from .schema import make_profiles
+    from .simulate import simulate
 
     if shaking == "constant":
         duration = t_seis
@@ -845,13 +846,16 @@ def relax_crater(
     h[0, 0] = h_init
     f = float(estimate.frequency.to_value(u.Hz))
     v_mm = float(estimate.v_seis.to_value(u.mm / u.s))
-    like = ndt_xr.make_profiles(
+    like = make_profiles(
         h, r, time,
         amplitude=v_mm / (2.0 * math.pi * f), frequency=f, mu=estimate.mu,
         r0=r0, h0=float(h_init[-1]),
         attrs={"title": "crater relaxation scene (ndt_xr.crater.relax_crater)"},
     )
-    out = ndt_xr.simulate(like, estimate.c, modulation=modulation, accuracy=accuracy)
+    # solver nodes = output radii: the default 0.25 mm spacing would mean ~1e5 nodes for a
+    # metre-sized crater, while the profile is smooth on the crater's own scale.
+    out = simulate(like, estimate.c, modulation=modulation, accuracy=accuracy,
+                   resolution=r0 / (n_r - 1))
     h_out = np.asarray(out["h"].isel(run=0).values, dtype=float)
     surface = base * 1e3 + depth * 1e3  # pre-impact surface level (mm)
     depth_end = surface - h_out[-1, 0]
