@@ -132,7 +132,7 @@ def parse_quantity(text: str, physical_type: str, name: str) -> u.Quantity:
 
     Examples
     --------
-    >>> parse_quantity("400cm", "length", "impactor").to_value("m")
+    >>> float(parse_quantity("400cm", "length", "impactor").to_value("m"))
     4.0
     """
     example = _TYPES[physical_type][1]
@@ -374,7 +374,7 @@ def erased_crater(
     --------
     >>> import astropy.units as u
     >>> r = erased_crater(4 * u.m)
-    >>> round(r.erased_crater_diameter.to_value(u.mm), 2), r.regime, r.model
+    >>> round(float(r.erased_crater_diameter.to_value(u.mm)), 2), r.regime, r.model
     (1.38, 'global-reverberation', 'linear')
     """
     b = get_body(body)
@@ -415,6 +415,11 @@ def erased_crater(
     mass = float(b.mass.to_value(u.kg))
     radius = float(b.radius.to_value(u.m))
     rho_t = float(b.density.to_value(u.kg / u.m**3))
+    if d_i >= 2.0 * radius:
+        raise ParameterError(
+            f"impactor: {d_i:g} m is not smaller than {b.name} ({2 * radius:g} m across); "
+            "that is a collision of bodies, not seismic shaking"
+        )
 
     # Impact and seismic energy (Richardson et al. 2005).
     m_i = rho_i * math.pi / 6.0 * d_i**3
@@ -472,6 +477,12 @@ def erased_crater(
             if t_fluid < tau:
                 t = t_fluid
                 assumptions.append("T_seis shortened to the time Γ stays above 1")
+    v_escape = math.sqrt(2.0 * g * radius)  # = √(2GM/R) for the point-mass gravity
+    if v > v_escape:
+        assumptions.append(
+            f"V_seis = {v:.3g} m/s exceeds the escape speed √(2gR) = {v_escape:.3g} m/s: "
+            "regolith would be launched off the body, the estimate is not meaningful"
+        )
     if not (NDT_VALIDATED_V_VIB[0] * 0.999 <= v <= NDT_VALIDATED_V_VIB[1]):
         assumptions.append(
             f"V_seis = {v:.3g} m/s is outside the NDT law's tested 10-200 mm/s (extrapolated)"

@@ -112,6 +112,7 @@ def test_parse_quantity():
         ({"impactor": 4 * u.m, "eta": 2.0}, ParameterError, "eta"),
         ({"impactor": 4 * u.m, "body": "eros", "distance": 100 * u.km}, ParameterError,
          "diameter"),
+        ({"impactor": 400 * u.m}, ParameterError, "not smaller"),
     ],
 )
 def test_bad_input(kwargs, error, match):
@@ -187,6 +188,12 @@ def test_regime_switch_itokawa_global_eros_attenuation():
     l_km = [0.2, 0.5, 1.0, 2.0]
     v = [erased_crater(4 * u.m, body="eros", distance=x * u.km).v_seis.value for x in l_km]
     assert np.all(np.diff(v) < 0)
+
+
+def test_escape_speed_warning():
+    r = erased_crater(100 * u.m)
+    assert any("escape speed" in a for a in r.assumptions)
+    assert not any("escape speed" in a for a in erased_crater(4 * u.m).assumptions)
 
 
 def test_regime_follows_diffusivity():
