@@ -21,7 +21,7 @@ from .errors import ParameterError
 from .schema import canonical, disk_radius, edge_height, vibration_velocity
 from .solver import METHODS, Grid, Problem, solve
 
-__all__ = ["ACCURACY_PRESETS", "AccuracySetting", "simulate"]
+__all__ = ["ACCURACY_PRESETS", "TOLERANCE_LADDER", "AccuracySetting", "simulate"]
 
 
 @dataclass(frozen=True)
@@ -50,6 +50,19 @@ ACCURACY_PRESETS: dict[str, AccuracySetting] = {
     "default": AccuracySetting(resolution=0.25, rtol=1e-5, atol=1e-7),
     "reference": AccuracySetting(resolution=0.05, rtol=1e-8, atol=1e-10),
 }
+
+#: Settings tried, cheapest first, by ``simulate(..., tolerance=...)``.  Each rung's
+#: error-estimate companion is the next rung (half the node spacing, tolerances / 10).
+TOLERANCE_LADDER: tuple[AccuracySetting, ...] = tuple(
+    AccuracySetting(resolution=0.5 / 2**k, rtol=1e-3 / 10**k, atol=1e-5 / 10**k)
+    for k in range(6)
+)
+
+#: Safety factor of the error estimate: ``2 × max|h − h_companion|``.  With a companion
+#: whose error is at most a third of the primary's (second order in space: a quarter;
+#: tolerances / 10: a tenth), ``|h − h_c| ≥ (2/3)·error``, so the factor 2 bounds the error
+#: with a margin of 4/3 (checked on the work–precision scenes, docs/accuracy.md).
+ERROR_SAFETY = 2.0
 
 #: The paper's explicit scheme: dr = 0.5 mm, dt = 1e-5 s (Tsuji et al. 2018, Fig. 4 caption).
 PAPER_RESOLUTION_MM = 0.5
@@ -91,13 +104,13 @@ def _uniform_intervals(r: NDArray, r0: float) -> int | None:
 
 
 def _node_count(r_out: NDArray, r0: NDArray, resolution: float) -> int:
-    target = int(math.ceil(float(np.max(r0)) / resolution - 1e-9))
+    target = math.ceil(float(np.max(r0)) / resolution - 1e-9)
     target = max(target, 4)
     if np.allclose(r0, r0[0]):
         m = _uniform_intervals(r_out, float(r0[0]))
         if m is not None:
             # make output radii solver nodes: no interpolation error at all
-            return m * max(1, int(math.ceil(target / m - 1e-9)))
+            return m * max(1, math.ceil(target / m - 1e-9))
     return target
 
 
@@ -148,6 +161,9 @@ def simulate(
     s_jam=0.0,
     modulation: Callable[[NDArray], NDArray] | None = None,
     progress: Callable[[float], None] | None = None,
+    error_estimate: bool = False,
+    tolerance: float | None = None,
+    model: str | None = None,
 ) -> xr.Dataset:
     """Simulate the NDT relaxation of every run of ``like``.
 
@@ -183,6 +199,22 @@ def simulate(
         ``v_vib·g(t)``, for shaking that varies in time.
     progress : callable, optional
         Called with the completed fraction (0..1) during the integration.
+    error_estimate : bool, default False
+        Also solve a companion at half the node spacing and a tenth of the tolerances
+        (``method="rosenbrock"`` when ``method="euler"``) and report
+        ``error_estimate(run)`` [mm] = 2 × max over output times after the first and
+        output radii of ``|h − h_companion|``, an upper bound of the numerical error
+        (attribute ``simulation_error_estimate_mm``: the maximum over runs).  Costs
+        roughly 2–4 times the primary solve.
+    tolerance : float, optional
+        Wanted maximum height error, mm: the cheapest setting of
+        :data:`TOLERANCE_LADDER` whose error estimate meets it is used (``accuracy``,
+        ``resolution``, ``rtol``, ``atol`` are then ignored; implies
+        ``error_estimate=True``).  Raises :class:`~ndt_xr.errors.ParameterError` when even
+        the finest rung misses it.  ``method="euler"`` is replaced by "rosenbrock" here.
+    model : {"auto", "closed-form", "linear", "ndt", "ndt-jam"}, optional
+        Delegate to :func:`ndt_xr.models.simulate_model`: the model ladder, with
+        ``"auto"`` choosing the cheapest rung within ``tolerance`` (default 1e-2 mm).
 
     Returns
     -------
@@ -211,6 +243,11 @@ def simulate(
     >>> bool((sim.h.isel(time=-1) <= sim.h.isel(time=0)).sel(r=0).all())
     True
     """
+    if model is not None:
+        from .models import simulate_model
+
+        return simulate_model(like, c, model=model, tolerance=tolerance, s_jam=s_jam,
+                              delta=delta, modulation=modulation, progress=progress)
     ds = canonical(like)
     if accuracy not in ACCURACY_PRESETS:
         raise ParameterError(
@@ -229,6 +266,8 @@ def simulate(
     atol = preset.atol if atol is None else float(atol)
     if not (resolution > 0 and rtol > 0 and atol > 0):
         raise ParameterError("resolution, rtol and atol must be positive")
+    if tolerance is not None and not (math.isfinite(tolerance) and tolerance > 0):
+        raise ParameterError(f"tolerance = {tolerance!r}; give a positive height error in mm")
 
     c_run = _per_run(c, ds, "c")
     if not np.all(np.isfinite(c_run)) or np.any(c_run < 0):
@@ -262,29 +301,79 @@ def simulate(
     if np.any(h_first[:, inside] < 0):
         raise ParameterError("h: the initial profile has negative heights; heights are ≥ 0")
 
-    n = _node_count(r_out, r0, resolution)
-    grid = Grid(r0=r0.astype(float), n=n)
-    h_nodes0 = _to_nodes(h_first[:, inside], r_out[inside], grid.nodes)
-    problem = Problem(
-        grid=grid,
-        mobility=_law.mobility(c_run, v_vib, mu),
-        mu=mu,
-        h_edge=h0.astype(float),
-        delta=float(delta),
-        law=law,
-        s_jam=s_jam_run,
-        modulation=modulation,
+    problem_kw = dict(
+        mobility=_law.mobility(c_run, v_vib, mu), mu=mu, h_edge=h0.astype(float),
+        delta=float(delta), law=law, s_jam=s_jam_run, modulation=modulation,
     )
-    result = solve(problem, h_nodes0[:, :-1], t_out, method=method, rtol=rtol, atol=atol,
-                   dt=dt, progress=progress)
-    h_sim = _from_nodes(result.h, grid.nodes, r_out, r0)
-    return _as_dataset(ds, h_sim, result, c_run, dict(
-        method=method, accuracy=accuracy, resolution=float(np.max(grid.dr)), n=n,
+
+    def run(res: float, rt: float, at: float, meth: str, prog=None):
+        n = _node_count(r_out, r0, res)
+        grid = Grid(r0=r0.astype(float), n=n)
+        h_nodes0 = _to_nodes(h_first[:, inside], r_out[inside], grid.nodes)
+        problem = Problem(grid=grid, **problem_kw)
+        result = solve(problem, h_nodes0[:, :-1], t_out, method=meth, rtol=rt, atol=at,
+                       dt=dt, progress=prog)
+        return _from_nodes(result.h, grid.nodes, r_out, r0), result, n, float(np.max(grid.dr))
+
+    def estimate(h_a: NDArray, h_b: NDArray) -> NDArray:
+        diff = np.abs(h_a[:, 1:] - h_b[:, 1:])
+        if diff.shape[1] == 0:
+            return np.zeros(h_a.shape[0])
+        return ERROR_SAFETY * np.nanmax(diff.reshape(diff.shape[0], -1), axis=1)
+
+    err = None
+    if tolerance is not None:
+        previous = None
+        chosen = None
+        for k, rung in enumerate(TOLERANCE_LADDER):
+            current = run(rung.resolution, rung.rtol, rung.atol, method if method != "euler"
+                          else "rosenbrock")
+            if previous is not None:
+                e_prev = estimate(previous[0], current[0])
+                if float(np.max(e_prev)) <= tolerance:
+                    chosen = (k - 1, previous, e_prev)
+                    break
+            previous = current
+        if chosen is None:
+            raise ParameterError(
+                f"tolerance = {tolerance:g} mm is not reached even at resolution "
+                f"{TOLERANCE_LADDER[-2].resolution:g} mm, rtol {TOLERANCE_LADDER[-2].rtol:g}; "
+                "loosen the tolerance"
+            )
+        k, (h_sim, result, n, res_used), err = chosen
+        rung = TOLERANCE_LADDER[k]
+        rtol, atol, accuracy = rung.rtol, rung.atol, f"tolerance={tolerance:g}mm"
+        if method == "euler":
+            method = "rosenbrock"
+    else:
+        h_sim, result, n, res_used = run(resolution, rtol, atol, method, progress)
+        if error_estimate:
+            meth_c = "rosenbrock" if method == "euler" else method
+            rt_c = min(rtol, ACCURACY_PRESETS["default"].rtol if method == "euler" else rtol)
+            at_c = min(atol, ACCURACY_PRESETS["default"].atol if method == "euler" else atol)
+            companion = run(res_used / 2.0, rt_c / 10.0, at_c / 10.0, meth_c)
+            err = estimate(h_sim, companion[0])
+    out = _as_dataset(ds, h_sim, result, c_run, dict(
+        method=method, accuracy=accuracy, resolution=res_used, n=n,
         rtol=rtol, atol=atol, dt=dt, delta=delta, law=law, modulated=modulation is not None,
     ))
+    if err is not None:
+        out["error_estimate"] = ("run", err, {
+            "units": "mm",
+            "long_name": "bound of the numerical height error (max over t > t0 and r)",
+        })
+        out.attrs["simulation_error_estimate_mm"] = float(np.max(err))
+        out.attrs["simulation_error_estimate"] = (
+            f"{ERROR_SAFETY:g} x max|h - h_companion| over output times after the first; "
+            "companion: half the node spacing, tolerances / 10"
+        )
+        if tolerance is not None:
+            out.attrs["simulation_tolerance_mm"] = float(tolerance)
+    return out
 
 
-def _as_dataset(ds: xr.Dataset, h_sim: NDArray, result, c_run: NDArray, setting: dict) -> xr.Dataset:
+def _as_dataset(ds: xr.Dataset, h_sim: NDArray, result, c_run: NDArray,
+                setting: dict) -> xr.Dataset:
     from . import __version__
 
     keep = [v for v in ("amplitude", "frequency", "mu", "material", "r0", "h0") if v in ds]
