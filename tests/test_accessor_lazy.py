@@ -1,0 +1,75 @@
+"""The accessor stays lazy on dask input and equals the eager result."""
+
+from __future__ import annotations
+
+import dask
+import numpy as np
+import xarray as xr
+
+import ndt_xr
+
+
+def _campaign(n=8, seed=0):
+    rng = np.random.default_rng(seed)
+    r = np.linspace(0, 40, 81)
+    t = np.linspace(0, 3, 61)
+    scale = rng.uniform(0.8, 1.2, n)
+    h = 1 + 10 * scale[:, None, None] * np.exp(-t[None, :, None] * scale[:, None, None]) * \
+        (1 - (r / 40) ** 1.6)[None, None, :]
+    h += rng.normal(0, 0.02, h.shape)
+    h[rng.random(h.shape) < 0.01] = np.nan
+    return ndt_xr.make_profiles(h, r, t, amplitude=np.repeat([0.04, 0.02], n // 2),
+                                frequency=200.0, mu=0.45, material=["a"] * n)
+
+
+def test_analyze_lazy_equals_eager():
+    ds = _campaign()
+    eager = ds.ndt.analyze()
+    lazy_ds = ds.chunk({"run": 3, "time": -1, "r": -1})
+    lazy = lazy_ds.ndt.analyze()
+    for name in ("q", "slope", "height", "velocity", "c", "c_stderr", "c_mean", "c_pooled"):
+        assert dask.is_dask_collection(lazy[name].data), name
+    computed = lazy.compute()
+    per_run = [n for n in eager.data_vars if "run" in eager[n].dims]
+    xr.testing.assert_identical(computed[per_run], eager[per_run])  # bit for bit
+    # sums across run chunks are added in another order: equal to rounding
+    xr.testing.assert_allclose(computed, eager, rtol=1e-12, atol=0)
+    for name in eager.variables:
+        assert computed[name].attrs == eager[name].attrs, name
+
+
+def test_building_the_analysis_does_not_compute_h():
+    ds = _campaign().chunk({"run": 2})
+    ds = ds.assign(h=ds.h.copy(data=ds.h.data.map_blocks(_boom, dtype=float)))
+    result = ds.ndt.analyze()  # metadata (amplitude, frequency, ...) may be read, h not
+    assert dask.is_dask_collection(result.c.data)
+
+
+def _boom(block):
+    raise AssertionError("h was computed while building the graph")
+
+
+def test_each_method_lazy_and_equal():
+    ds = _campaign()
+    lazy = ds.chunk({"run": 4})
+    for method in ("flux", "velocity"):
+        a, b = getattr(ds.ndt, method)(), getattr(lazy.ndt, method)()
+        assert dask.is_dask_collection(b.data)
+        xr.testing.assert_identical(a, b.compute())
+    a, b = ds.ndt.fit_c(free_mu=True), lazy.ndt.fit_c(free_mu=True)
+    assert dask.is_dask_collection(b.c_free.data)
+    xr.testing.assert_allclose(a, b.compute(), rtol=1e-12)
+    m = lazy.ndt.compare(ds.assign(h=ds.h + 0.01))
+    assert dask.is_dask_collection(m.rms_misfit.data)
+    np.testing.assert_allclose(m.rms_misfit.compute().values[np.isfinite(m.rms_misfit.values)],
+                               0.01, rtol=1e-9)
+
+
+def test_lazy_file_roundtrip(tmp_path):
+    ds = _campaign()
+    path = ndt_xr.save_profiles(ds, tmp_path / "c.nc")
+    lazy = ndt_xr.open_profiles(path, chunks={"run": 3})
+    out = lazy.ndt.analyze()
+    assert dask.is_dask_collection(out.c.data)
+    np.testing.assert_allclose(out.c.values, ds.ndt.fit_c().c.values, rtol=1e-12)
+    lazy.close()
