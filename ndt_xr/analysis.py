@@ -250,12 +250,16 @@ def _slope_kernel(h, r, points, i_s, i_e, window):
     """h (..., time, r) → (|slope|, height) each (..., bin, point)."""
     nt = h.shape[-2]
     t = np.arange(nt)
-    member = ((t[None, :] >= i_s[:, None]) & (t[None, :] <= i_e[:, None])).astype(float)
+    member = ((t[None, :] >= i_s[:, None]) & (t[None, :] <= i_e[:, None])).astype(h.dtype)
     finite = np.isfinite(h)
-    filled = np.where(finite, h, 0.0)
-    counts = np.einsum("bt,...tr->...br", member, finite.astype(float))
+    if finite.all():
+        counts = member.sum(axis=1)[:, None]
+        total = member @ h
+    else:
+        counts = member @ finite.astype(h.dtype)
+        total = member @ np.where(finite, h, 0.0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        mean = np.einsum("bt,...tr->...br", member, filled) / counts
+        mean = total / counts
     m = np.isfinite(mean)
     y = np.where(m, mean, 0.0)
     mf = m.astype(float)
