@@ -70,6 +70,9 @@ def crater(
         False, "--simulate", help="Also relax a bowl-shaped crater with the simulator."),
     depth_ratio: str | None = typer.Option(
         None, "--depth-ratio", help="--simulate: crater depth/diameter [default: --slope]."),
+    base_depth: str | None = typer.Option(
+        None, "--base-depth",
+        help="--simulate: mobile layer below the crater floor [default: the crater depth]."),
     shaking: str = typer.Option(
         "constant", "--shaking",
         help="--simulate: 'constant' (V_seis for T_seis) or 'decay' (exp(-t/2τ) while Γ>1)."),
@@ -105,10 +108,12 @@ def crater(
         if simulate:
             ratio = None if depth_ratio is None else float(
                 parse_quantity(depth_ratio, "dimensionless", "--depth-ratio").value)
-            relaxation = relax_crater(
-                result, kwargs.get("crater"), depth_ratio=ratio, shaking=shaking)
-        elif depth_ratio is not None:
-            raise fail("--depth-ratio needs --simulate")
+            base = None if base_depth is None else parse_quantity(
+                base_depth, "length", "--base-depth")
+            relaxation = relax_crater(result, kwargs.get("crater"), depth_ratio=ratio,
+                                      base_depth=base, shaking=shaking)
+        elif depth_ratio is not None or base_depth is not None:
+            raise fail("--depth-ratio and --base-depth need --simulate")
     if as_json:
         out = result.to_dict()
         if relaxation is not None:

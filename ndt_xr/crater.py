@@ -41,6 +41,7 @@ attributes; :func:`relax_crater` relaxes a bowl-shaped crater with :func:`ndt_xr
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -59,6 +60,7 @@ __all__ = [
     "CraterRelaxation",
     "erased_crater",
     "get_body",
+    "implied_eta",
     "parse_quantity",
     "relax_crater",
     "sweep",
@@ -752,7 +754,8 @@ def relax_crater(
     depth_ratio: float | None = None,
     rim_ratio: float = RIM_TO_DEPTH,
     base_depth: u.Quantity | None = None,
-    shaking: str = "constant",
+    shaking: str | Callable[[np.ndarray], np.ndarray] = "constant",
+    duration: u.Quantity | None = None,
     n_r: int = 121,
     n_times: int = 11,
     domain: float = 4.0,
@@ -773,9 +776,12 @@ def relax_crater(
     base_depth : Quantity [length], optional
         Thickness of the mobile layer below the crater floor; default the crater depth H
         (the paper's mass balance lets a layer ~H flow).
-    shaking : {"constant", "decay"}
+    shaking : {"constant", "decay"} or callable
         ``"constant"``: v_vib = V_seis for T_seis (the estimate's assumption);
-        ``"decay"``: v_vib = V_seis·exp(-t/2τ) while Γ(t) > 1, up to 8τ.
+        ``"decay"``: v_vib = V_seis·exp(-t/2τ) while Γ(t) > 1, up to 8τ;
+        a callable ``g(t_seconds) -> array ≥ 0``: v_vib = V_seis·g(t) (any time history).
+    duration : Quantity [time], optional
+        Simulated time; default T_seis (constant, callable) or min(2τ·ln Γ, 8τ) (decay).
     n_r, n_times : int
         Radial nodes on [0, ``domain``·D/2] and output times.
     domain : float, default 4
@@ -794,8 +800,11 @@ def relax_crater(
     """
     if not isinstance(estimate, CraterErasure):
         raise ParameterError("estimate: pass the result of erased_crater(...)")
-    if shaking not in ("constant", "decay"):
-        raise ParameterError(f"shaking: {shaking!r} must be 'constant' or 'decay'")
+    if not callable(shaking) and shaking not in ("constant", "decay"):
+        raise ParameterError(
+            f"shaking: {shaking!r} must be 'constant', 'decay' or a callable g(t)")
+    label = "custom" if callable(shaking) else shaking
+    t_sim = None if duration is None else _positive(duration, "time", "duration")
     if crater_diameter is None:
         if not estimate.erased:
             diameter = 1.0  # nominal 1 m crater; nothing moves anyway
@@ -827,19 +836,23 @@ def relax_crater(
         return CraterRelaxation(
             estimate=estimate, crater_diameter=diameter * u.m, crater_depth=depth * u.m,
             depth_erased_fraction=0.0, estimated_fraction=0.0, volume_balance=0.0,
-            shaking=shaking, duration=0.0 * u.s, profiles=None,
+            shaking=label, duration=0.0 * u.s, profiles=None,
             notes=(*notes, f"not simulated: {estimate.reason}"),
         )
 
     from .schema import make_profiles
     from .simulate import simulate
 
-    if shaking == "constant":
-        duration = t_seis
+    if callable(shaking):
+        t_end = t_seis
+        modulation = shaking
+        notes.append("v_vib(t) = V_seis·g(t) with the given g")
+    elif shaking == "constant":
+        t_end = t_seis
         modulation = None
     else:
         t_gamma1 = 2.0 * tau * math.log(gamma0)
-        duration = min(t_gamma1, 8.0 * tau)
+        t_end = min(t_gamma1, 8.0 * tau)
 
         def modulation(t: np.ndarray) -> np.ndarray:
             t = np.asarray(t, dtype=float)
@@ -852,7 +865,9 @@ def relax_crater(
     r0 = domain * 0.5 * d_mm
     r = np.linspace(0.0, r0, n_r)
     h_init = crater_profile(r, d_mm, depth * 1e3, rim * depth * 1e3, base * 1e3)
-    time = np.linspace(0.0, duration, n_times)
+    if t_sim is not None:
+        t_end = t_sim
+    time = np.linspace(0.0, t_end, n_times)
     h = np.full((1, n_times, n_r), np.nan)
     h[0, 0] = h_init
     f = float(estimate.frequency.to_value(u.Hz))
@@ -881,8 +896,8 @@ def relax_crater(
         depth_erased_fraction=float(fraction),
         estimated_fraction=est_fraction,
         volume_balance=balance,
-        shaking=shaking,
-        duration=duration * u.s,
+        shaking=label,
+        duration=t_end * u.s,
         profiles=out,
         notes=tuple(notes),
     )

@@ -323,6 +323,21 @@ def test_simulated_erasure_falls_with_crater_size():
     assert thin.depth_erased_fraction < fractions[1]
 
 
+@needs_simulator
+def test_simulated_time_history_rescales_time():
+    # K enters the NDT equation as a factor of ∂/∂t: half the shaking for twice as long
+    # relaxes the crater exactly as much (up to solver tolerance)
+    est = erased_crater(4 * u.m)
+    d = 5 * est.erased_crater_diameter
+    ref = relax_crater(est, d, n_r=61)
+    half = relax_crater(est, d, n_r=61, shaking=lambda t: np.full(np.shape(t), 0.5),
+                        duration=2 * est.t_seis)
+    assert half.shaking == "custom"
+    assert half.depth_erased_fraction == pytest.approx(ref.depth_erased_fraction, abs=1e-4)
+    with pytest.raises(ParameterError, match="shaking"):
+        relax_crater(est, shaking="wobbly")
+
+
 def test_no_simulation_when_gamma_below_one():
     est = erased_crater(4 * u.m, body="moon")
     rel = relax_crater(est)

@@ -106,6 +106,8 @@ def test_gamma_below_one_reports_no_erasure():
         ["--impactor", "4m", "--body", "eros", "--distance", "1e6km"],
         ["--impactor", "4m", "--simulate", "--shaking", "wobbly"],
         ["--impactor", "4m", "--depth-ratio", "0.1"],
+        ["--impactor", "4m", "--simulate", "--base-depth", "2kg"],
+        ["--impactor", "4m", "--simulate", "--depth-ratio", "0.7"],
         [],
     ],
 )
