@@ -19,7 +19,8 @@ Sources (see also ``docs/crater.md``):
   Lauretta et al. (2019), Nature 568, 55.
 * Moon — mass 7.342e22 kg, mean radius 1737.4 km, bulk density 3344 kg/m³, surface
   gravity 1.62 m/s²: D. R. Williams, NASA Moon Fact Sheet (NSSDCA).  Mean impact speed
-  ~20 km/s: Le Feuvre & Wieczorek (2011), Icarus 214, 1.
+  ~20 km/s: the NEO impactor distribution of Le Feuvre & Wieczorek (2011), Icarus 214, 1;
+  Gallant, Gladman & Ćuk (2009), Icarus 202, 371 give an average lunar impact speed of 20 km/s.
 * Typical impact speed on main-belt asteroids ~5 km/s: Bottke et al. (1994), Icarus 107,
   255 (mean ≈ 5.3 km/s).
 
@@ -129,7 +130,8 @@ BODIES: dict[str, Body] = {
         "gravity GM/R² (derived); repose angle assumed 35°",
     ),
     # NASA Moon Fact Sheet (D. R. Williams, NSSDCA): M = 7.342e22 kg, R = 1737.4 km,
-    # 3344 kg/m³, g = 1.62 m/s²; mean impact speed ~20 km/s (Le Feuvre & Wieczorek 2011).
+    # 3344 kg/m³, g = 1.62 m/s²; mean impact speed ~20 km/s (Le Feuvre & Wieczorek 2011;
+    # Gallant, Gladman & Ćuk 2009: average lunar impact velocity 20 km/s).
     "moon": Body(
         name="Moon",
         mass=7.342e22 * u.kg,
