@@ -156,6 +156,11 @@ def _check(value: Any, physical_type: str, name: str) -> u.Quantity:
     if not isinstance(value, u.Quantity):
         if physical_type == "dimensionless" and isinstance(value, int | float | np.number):
             value = float(value) * u.dimensionless_unscaled
+        elif isinstance(value, str):
+            raise ParameterError(
+                f"{name}: got the string {value!r}; pass an astropy Quantity of "
+                f"{physical_type} (parse text with ndt_xr.crater.parse_quantity)"
+            )
         else:
             raise ParameterError(
                 f"{name}: got the plain number {value!r}; pass an astropy Quantity of "

@@ -97,6 +97,7 @@ def test_parse_quantity():
     ("kwargs", "error", "match"),
     [
         ({"impactor": 4}, ParameterError, "plain number"),
+        ({"impactor": "4 m"}, ParameterError, "string"),
         ({"impactor": 4 * u.kg}, UnitError, "not a length"),
         ({"impactor": -1 * u.m}, ParameterError, "positive"),
         ({"impactor": np.nan * u.m}, ParameterError, "finite"),
