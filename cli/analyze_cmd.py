@@ -24,14 +24,15 @@ def _floats(text: str | None, option: str) -> list[float] | None:
 def _open(files: list[Path], chunks: int | None):
     import ndt_xr
 
-    if len(files) == 1 and "*" not in str(files[0]):
+    if len(files) == 1 and not any(ch in str(files[0]) for ch in "*?["):
         return ndt_xr.open_profiles(files[0], chunks=chunks)
     try:
         from ndt_xr.campaign import open_campaign
     except ImportError:
         raise fail("several files need ndt_xr.open_campaign, which this installation "
                    "lacks; analyze one file at a time") from None
-    return open_campaign([str(f) for f in files], chunks=chunks or "auto")
+    paths = [str(f) for f in files]
+    return open_campaign(paths[0] if len(paths) == 1 else paths, chunks=chunks or "auto")
 
 
 def _compute(result, progress: bool):

@@ -109,3 +109,19 @@ def test_bad_input_one_line_exit_2(tmp_path, campaign_file):
         assert res.stderr.startswith("error: ") and len(res.stderr.splitlines()) == 1
     res = _run("analyze", tmp_path / "missing.nc")
     assert res.exit_code == 2 and "no such file" in res.stderr
+
+
+def test_several_files_and_glob(campaign_file, tmp_path):
+    ds = ndt_xr.open_profiles(campaign_file).load()
+    ndt_xr.save_profiles(ds.isel(run=[0, 1]), tmp_path / "p1.nc")
+    ndt_xr.save_profiles(ds.isel(run=[2, 3]), tmp_path / "p2.nc")
+    one = json.loads(_run("analyze", campaign_file, "--json").stdout)
+    res = _run("analyze", tmp_path / "p1.nc", tmp_path / "p2.nc", "--json", "--chunks", "1")
+    assert res.exit_code == 0, res.output
+    both = json.loads(res.stdout)
+    assert [r["run"] for r in both["runs"]] == [r["run"] for r in one["runs"]]
+    np.testing.assert_allclose([r["c"] for r in both["runs"]], [r["c"] for r in one["runs"]],
+                               rtol=1e-12)
+    res = _run("analyze", str(tmp_path / "p*.nc"), "--json")
+    assert res.exit_code == 0, res.output
+    assert json.loads(res.stdout)["overall"]["n_runs"] == 4
