@@ -26,6 +26,15 @@ from .errors import (
     UnitError,
 )
 from .io import open_profiles, save_profiles
+from .models import (
+    MODELS,
+    choose_model,
+    closed_form,
+    fit_s_jam,
+    relaxation_time,
+    simulate_model,
+    validated_range_warnings,
+)
 from .scenes import CANONICAL_SCENE, cone, initial_from, paper_pile
 from .schema import (
     canonical,
@@ -46,6 +55,7 @@ except PackageNotFoundError:  # running from a source tree that is not installed
 __all__ = [
     "ACCURACY_PRESETS",
     "CANONICAL_SCENE",
+    "MODELS",
     "CoordinateMismatchError",
     "CraterErasure",
     "NDTError",
@@ -58,25 +68,31 @@ __all__ = [
     "__version__",
     "analyze",
     "canonical",
-    "cone",
+    "choose_model",
+    "closed_form",
     "compare",
+    "cone",
     "disk_radius",
     "edge_height",
-    "initial_from",
     "erased_crater",
     "fit_c",
+    "fit_s_jam",
     "flux",
+    "initial_from",
     "kinematics",
     "make_profiles",
     "open_profiles",
     "paper_pile",
     "peak_acceleration",
     "relax_crater",
+    "relaxation_time",
     "save_profiles",
     "simulate",
+    "simulate_model",
     "slope",
     "sweep",
     "validate",
+    "validated_range_warnings",
     "velocity",
     "vibration_velocity",
 ]

@@ -1,0 +1,508 @@
+"""A ladder of relaxation models, and a chooser that uses only as much model as a scene needs.
+
+Rungs, cheapest first (``MODELS``):
+
+1. ``"closed-form"`` — linear diffusion about the mean height ``h̄``:
+   ``∂h/∂t = K·h̄·∇²h`` with ``K = c·v_vib/μ²``, solved exactly as a Fourier–Bessel series
+   (``h − h0 = Σ a_k J0(λ_k r/r0) exp(−λ_k² K h̄ t / r0²)``, ``J0(λ_k) = 0``).  Its slowest mode
+   gives the relaxation time scale :func:`relaxation_time`
+   ``τ = r0²·μ²/(λ_1²·c·v_vib·h̄)``, ``λ_1 ≈ 2.405`` (the paper's scaling ``r0²μ²/(c v_vib h̄)``
+   with the first Bessel zero made explicit).  Right for small relief on a thick layer.
+2. ``"linear"`` — the small-slope law ``φ(S) = S`` (``q = h·K·S``), the porous-medium equation
+   ``∂h/∂t = (K/2)∇²(h²)``.  Right when ``(S/μ)²`` stays small.
+3. ``"ndt"`` — the full NDT law (Tsuji, Otsuki & Katsuragi 2018, Eq. 4).
+4. ``"ndt-jam"`` — NDT with a jamming threshold ``S_j`` (no transport below it), opt-in:
+   give ``s_jam`` (fit it with :func:`fit_s_jam`, like c).
+
+``model="auto"`` (:func:`choose_model`) solves the most complete model the user opted into
+(``"ndt-jam"`` when ``s_jam`` is given, else ``"ndt"``) at the cheapest numerical setting whose
+error estimate is below half the tolerance, then evaluates the cheaper rungs and returns the
+cheapest one whose estimated error,
+
+.. math:: E_{rung} = \\max_{t > t_0, r} |h_{rung} - h_{top}| + E_{num}(h_{top}),
+
+is within the tolerance (a bound by the triangle inequality, given that the numerical
+estimate bounds the top model's numerical error).  The choice and the reason are recorded in
+the attributes ``simulation_model`` and ``simulation_model_reason``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+from numpy.typing import NDArray
+
+from . import law as _law
+from .errors import ParameterError
+from .schema import (
+    canonical,
+    disk_radius,
+    edge_height,
+    peak_acceleration,
+    vibration_velocity,
+)
+
+__all__ = [
+    "MODELS",
+    "VALIDATED_GAMMA",
+    "VALIDATED_V_VIB_MM_S",
+    "ModelChoice",
+    "choose_model",
+    "closed_form",
+    "fit_s_jam",
+    "relaxation_time",
+    "simulate_model",
+    "validated_range_warnings",
+]
+
+#: Rungs of the ladder, cheapest first.
+MODELS = ("closed-form", "linear", "ndt", "ndt-jam")
+
+#: The paper's validated range of the vibration velocity A·2πf, mm/s.
+VALIDATED_V_VIB_MM_S = (10.0, 200.0)
+#: The paper's validated range of the peak acceleration Γ = A(2πf)²/g.
+VALIDATED_GAMMA = (2.0, 10.0)
+
+#: Default tolerance of ``model="auto"``, mm.
+DEFAULT_MODEL_TOLERANCE_MM = 1e-2
+
+_N_QUAD = 4001
+
+
+def _bessel_zeros(n: int) -> NDArray[np.float64]:
+    from scipy.special import jn_zeros
+
+    return np.asarray(jn_zeros(0, n), dtype=float)
+
+
+def _params(ds: xr.Dataset, c) -> dict:
+    from .simulate import _per_run
+
+    c_run = _per_run(c, ds, "c")
+    if not np.all(np.isfinite(c_run)) or np.any(c_run < 0):
+        raise ParameterError(f"c = {np.nanmin(c_run):g}: the relaxation efficiency must be "
+                             "finite and ≥ 0")
+    mu = ds["mu"].values.astype(float)
+    return {
+        "c": c_run, "mu": mu, "r0": disk_radius(ds).values.astype(float),
+        "h0": edge_height(ds).values.astype(float),
+        "v_vib": vibration_velocity(ds).values.astype(float),
+    }
+
+
+def _initial_on(ds: xr.Dataset, xi: NDArray, r0: NDArray) -> NDArray:
+    """Initial heights of each run at ``xi·r0`` (run, len(xi)), mm (PCHIP in r)."""
+    from scipy.interpolate import PchipInterpolator
+
+    r = ds["r"].values
+    h_first = ds["h"].isel(time=0).values.astype(float)
+    out = np.empty((h_first.shape[0], xi.size))
+    for i in range(h_first.shape[0]):  # set-up only
+        ok = np.isfinite(h_first[i]) & (r <= r0[i] * (1 + 1e-12))
+        if np.count_nonzero(ok) < 2:
+            raise ParameterError("h: the initial profile needs at least two finite samples")
+        out[i] = PchipInterpolator(r[ok], h_first[i, ok], extrapolate=True)(xi * r0[i])
+    return out
+
+
+def _mean_height(h_xi: NDArray, xi: NDArray) -> NDArray:
+    """Area-weighted mean height over the disk, mm."""
+    return 2.0 * np.trapezoid(h_xi * xi[None, :], xi, axis=1)
+
+
+def relaxation_time(like: xr.Dataset, c) -> xr.DataArray:
+    """Return the closed-form relaxation time ``τ = r0²μ²/(λ_1²·c·v_vib·h̄)`` per run, s.
+
+    ``h̄`` is the area-weighted mean initial height (mm), ``λ_1 ≈ 2.405`` the first zero of J0:
+    the e-folding time of the slowest mode of the linearised equation.  An
+    order-of-magnitude answer; the relief decays roughly as ``exp(−t/τ)`` late in the run.
+
+    Parameters
+    ----------
+    like : xarray.Dataset
+        A profiles dataset (first time slice = initial profile).
+    c : float or array_like
+        Relaxation efficiency, scalar or per run.
+
+    Returns
+    -------
+    xarray.DataArray
+        ``relaxation_time(run)`` in s.
+
+    Examples
+    --------
+    >>> import ndt_xr
+    >>> tau = relaxation_time(ndt_xr.paper_pile(), 0.068)
+    >>> 1 < float(tau) < 10   # s, canonical scene
+    True
+    """
+    ds = canonical(like)
+    p = _params(ds, c)
+    xi = np.linspace(0.0, 1.0, _N_QUAD)
+    hbar = _mean_height(_initial_on(ds, xi, p["r0"]), xi)
+    k = _law.mobility(p["c"], p["v_vib"], p["mu"])
+    lam1 = _bessel_zeros(1)[0]
+    with np.errstate(divide="ignore"):
+        tau = p["r0"] ** 2 / (lam1**2 * k * hbar)
+    return xr.DataArray(tau, dims="run", coords={"run": ds["run"].values},
+                        name="relaxation_time",
+                        attrs={"units": "s", "long_name": "closed-form relaxation time"})
+
+
+def closed_form(like: xr.Dataset, c, *, n_modes: int = 200) -> xr.Dataset:
+    """Rung 1: linear diffusion about the mean height, solved as a Fourier–Bessel series.
+
+    Parameters
+    ----------
+    like : xarray.Dataset
+        A profiles dataset (the template, as for :func:`ndt_xr.simulate`).
+    c : float or array_like
+        Relaxation efficiency, scalar or per run.
+    n_modes : int
+        Number of Bessel modes (the series converges fast for continuous profiles).
+
+    Returns
+    -------
+    xarray.Dataset
+        The same schema as :func:`ndt_xr.simulate` (``h``, ``c``, ``volume``,
+        ``outflow_volume``, ``regularised_time`` = NaN, provenance attributes) and
+        ``relaxation_time(run)`` [s].
+    """
+    from scipy.special import j0, j1
+
+    from .simulate import _as_dataset
+    from .solver import SolverResult
+
+    ds = canonical(like)
+    p = _params(ds, c)
+    _check_initial(ds, p)
+    xi = np.linspace(0.0, 1.0, _N_QUAD)
+    h_xi = _initial_on(ds, xi, p["r0"])
+    u = h_xi - p["h0"][:, None]
+    lam = _bessel_zeros(n_modes)
+    basis = j0(lam[:, None] * xi[None, :])  # (mode, xi)
+    norm = 2.0 / j1(lam) ** 2
+    coef = norm[None, :] * np.trapezoid(u[:, None, :] * basis[None] * xi, xi, axis=2)
+    hbar = _mean_height(h_xi, xi)
+    k = _law.mobility(p["c"], p["v_vib"], p["mu"])
+    t = ds["time"].values.astype(float)
+    rate = (k * hbar / p["r0"] ** 2)[:, None] * lam[None, :] ** 2  # (run, mode), 1/s
+    decay = np.exp(-rate[:, None, :] * (t - t[0])[None, :, None])  # (run, time, mode)
+    r = ds["r"].values.astype(float)
+    xr_out = r[None, :] / p["r0"][:, None]  # (run, r)
+    basis_out = j0(lam[None, :, None] * xr_out[:, None, :])  # (run, mode, r)
+    h = p["h0"][:, None, None] + np.einsum("rm,rtm,rmx->rtx", coef, decay, basis_out)
+    h = np.where(xr_out[:, None, :] <= 1 + 1e-12, h, np.nan)
+    # volume: ∫0^r0 J0(λ r/r0) 2π r dr = 2π r0² J1(λ)/λ
+    weights = 2.0 * np.pi * p["r0"][:, None] ** 2 * (j1(lam) / lam)[None, :]
+    volume = np.pi * p["r0"][:, None] ** 2 * p["h0"][:, None] + np.einsum(
+        "rm,rtm->rt", coef * weights, decay)
+    result = SolverResult(h=h, volume=volume, outflow=volume[:, :1] - volume,
+                          regularised_time=np.full(h.shape[0], np.nan),
+                          stats={"steps": 0, "rejected": 0})
+    out = _as_dataset(ds, h, result, p["c"], dict(
+        method="fourier-bessel", accuracy="closed-form", resolution=float("nan"), n=n_modes - 1,
+        rtol=float("nan"), atol=float("nan"), dt=float("nan"), delta=float("nan"),
+        law="linear diffusion about the mean height", modulated=False,
+    ))
+    out["relaxation_time"] = ("run", p["r0"] ** 2 / (lam[0] ** 2 * k * hbar),
+                              {"units": "s", "long_name": "closed-form relaxation time"})
+    out.attrs["simulation_model"] = "closed-form"
+    return out
+
+
+def _check_initial(ds: xr.Dataset, p: dict) -> None:
+    h_first = ds["h"].isel(time=0).values
+    inside = ds["r"].values[None, :] <= p["r0"][:, None] * (1 + 1e-12)
+    if np.any(np.isnan(h_first) & inside):
+        raise ParameterError("h: the initial profile has NaN samples; fill them first, e.g. "
+                             "like = ndt_xr.initial_from(measured)")
+
+
+@dataclass
+class ModelChoice:
+    """Outcome of :func:`choose_model`.
+
+    Attributes
+    ----------
+    model : str
+        The chosen rung (one of :data:`MODELS`).
+    reason : str
+        Why, in one sentence with the numbers.
+    estimates : dict
+        Estimated maximum height error (mm) of every rung evaluated.
+    result : xarray.Dataset
+        The chosen rung's simulation (attrs ``simulation_model``,
+        ``simulation_model_reason``, ``simulation_model_error_estimate_mm``).
+    """
+
+    model: str
+    reason: str
+    estimates: dict = field(default_factory=dict)
+    result: xr.Dataset | None = None
+
+
+def _max_diff(a: xr.Dataset, b: xr.Dataset) -> float:
+    d = np.abs(a["h"].values[:, 1:] - b["h"].values[:, 1:])
+    return float(np.nanmax(d)) if d.size else 0.0
+
+
+def choose_model(
+    like: xr.Dataset,
+    c,
+    tolerance: float = DEFAULT_MODEL_TOLERANCE_MM,
+    *,
+    s_jam=None,
+    delta: float = _law.DEFAULT_DELTA,
+    modulation: Callable[[NDArray], NDArray] | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> ModelChoice:
+    """Pick the cheapest rung of :data:`MODELS` whose error estimate meets ``tolerance``.
+
+    Parameters
+    ----------
+    like : xarray.Dataset
+        Scene template (as for :func:`ndt_xr.simulate`).
+    c : float or array_like
+        Relaxation efficiency.
+    tolerance : float
+        Wanted maximum height error against the most complete opted-in model, mm.
+    s_jam : float or array_like, optional
+        Jamming slope; given (and > 0 somewhere), the reference model is ``"ndt-jam"``.
+    delta : float
+        Regularisation width of the law.
+    modulation : callable, optional
+        Time-varying shaking (the closed form does not support it and is skipped).
+    progress : callable, optional
+        Progress callback of the reference solve.
+
+    Returns
+    -------
+    ModelChoice
+
+    Raises
+    ------
+    ParameterError
+        Bad tolerance, or the reference model cannot reach it.
+    """
+    from .simulate import simulate
+
+    if not (tolerance is not None and math.isfinite(tolerance) and tolerance > 0):
+        raise ParameterError(f"tolerance = {tolerance!r}; give a positive height error in mm")
+    jam = s_jam is not None and bool(np.any(np.asarray(s_jam, dtype=float) > 0))
+    top = "ndt-jam" if jam else "ndt"
+    kw = dict(delta=delta, modulation=modulation)
+    top_ds = simulate(like, c, law=top, s_jam=s_jam if jam else 0.0, tolerance=tolerance / 2,
+                      progress=progress, **kw)
+    e_num = float(top_ds.attrs["simulation_error_estimate_mm"])
+    res, rtol, atol = (top_ds.attrs[k] for k in
+                       ("simulation_resolution_mm", "simulation_rtol", "simulation_atol_mm"))
+    estimates: dict[str, float] = {}
+    candidates: list[tuple[str, Callable[[], xr.Dataset]]] = []
+    if modulation is None:
+        candidates.append(("closed-form", lambda: closed_form(like, c)))
+    candidates.append(("linear", lambda: simulate(like, c, law="linear", resolution=res,
+                                                  rtol=rtol, atol=atol, **kw)))
+    if jam:
+        candidates.append(("ndt", lambda: simulate(like, c, law="ndt", resolution=res,
+                                                   rtol=rtol, atol=atol, **kw)))
+    chosen, chosen_ds = top, top_ds
+    estimates_text = []
+    for name, make in candidates:
+        ds_rung = make()
+        est = _max_diff(ds_rung, top_ds) + e_num
+        estimates[name] = est
+        estimates_text.append(f"{name} {est:.2g} mm")
+        if est <= tolerance:
+            chosen, chosen_ds = name, ds_rung
+            break
+    estimates.setdefault(top, e_num)
+    if chosen == top:
+        estimates_text.append(f"{top} {e_num:.2g} mm (numerical)")
+        reason = (f"{top}: every cheaper rung misses the tolerance {tolerance:g} mm "
+                  f"(estimated errors: {'; '.join(estimates_text)})")
+    else:
+        reason = (f"{chosen}: the cheapest rung within {tolerance:g} mm; estimated error "
+                  f"{estimates[chosen]:.2g} mm = max|h - h_{top}| + numerical "
+                  f"{e_num:.2g} mm (rungs tried: {'; '.join(estimates_text)})")
+    out = chosen_ds.copy()
+    out.attrs["simulation_model"] = chosen
+    out.attrs["simulation_model_reason"] = reason
+    out.attrs["simulation_model_error_estimate_mm"] = float(estimates[chosen])
+    out.attrs["simulation_model_tolerance_mm"] = float(tolerance)
+    return ModelChoice(model=chosen, reason=reason, estimates=estimates, result=out)
+
+
+def simulate_model(
+    like: xr.Dataset,
+    c,
+    *,
+    model: str = "auto",
+    tolerance: float | None = None,
+    s_jam=0.0,
+    delta: float = _law.DEFAULT_DELTA,
+    modulation: Callable[[NDArray], NDArray] | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> xr.Dataset:
+    """Simulate with one rung of the ladder, or the cheapest adequate one (``"auto"``).
+
+    Parameters
+    ----------
+    like : xarray.Dataset
+        Scene template.
+    c : float or array_like
+        Relaxation efficiency.
+    model : {"auto", "closed-form", "linear", "ndt", "ndt-jam"}
+        Rung; ``"auto"`` calls :func:`choose_model`.
+    tolerance : float, optional
+        Height error, mm (``"auto"``: default 1e-2 mm; PDE rungs: passed to
+        :func:`ndt_xr.simulate`'s ``tolerance``).
+    s_jam, delta, modulation, progress
+        As in :func:`ndt_xr.simulate`.
+
+    Returns
+    -------
+    xarray.Dataset
+        A simulated profiles dataset with ``simulation_model`` and
+        ``simulation_model_reason`` attributes.
+    """
+    from .simulate import simulate
+
+    if model == "auto":
+        tol = DEFAULT_MODEL_TOLERANCE_MM if tolerance is None else tolerance
+        return choose_model(like, c, tol, s_jam=s_jam, delta=delta, modulation=modulation,
+                            progress=progress).result
+    if model not in MODELS:
+        raise ParameterError(f"model {model!r} is unknown; choose auto or one of "
+                             f"{', '.join(MODELS)}")
+    if model == "closed-form":
+        if modulation is not None:
+            raise ParameterError("the closed-form model has no time-varying shaking; "
+                                 "use model='linear' or 'ndt'")
+        out = closed_form(like, c)
+        reason = "requested (linear diffusion about the mean height, Fourier-Bessel series)"
+    else:
+        if model == "ndt-jam" and not np.any(np.asarray(s_jam, dtype=float) > 0):
+            raise ParameterError("model='ndt-jam' needs s_jam > 0 (fit it with "
+                                 "ndt_xr.models.fit_s_jam)")
+        out = simulate(like, c, law=model, s_jam=s_jam if model == "ndt-jam" else 0.0,
+                       delta=delta, modulation=modulation, progress=progress,
+                       tolerance=tolerance)
+        reason = "requested"
+    out.attrs["simulation_model"] = model
+    out.attrs["simulation_model_reason"] = reason
+    return out
+
+
+def fit_s_jam(
+    measured: xr.Dataset,
+    c,
+    *,
+    upper: float = 0.9,
+    iterations: int = 30,
+    accuracy: str = "fast",
+    delta: float = _law.DEFAULT_DELTA,
+) -> xr.DataArray:
+    """Fit the jamming slope S_j per run by least squares of simulated against measured h.
+
+    A golden-section search on ``[0, upper·(1 − δ)·μ]`` per run; every iteration is one
+    batched simulation of all runs (``law="ndt-jam"``), so the cost is ``iterations``
+    simulations whatever the number of runs.  The measured first time slice is the initial
+    profile (fill its gaps with :func:`ndt_xr.initial_from`); NaN samples later are ignored.
+
+    Parameters
+    ----------
+    measured : xarray.Dataset
+        A profiles dataset.
+    c : float or array_like
+        Relaxation efficiency (e.g. from :func:`ndt_xr.fit_c`), scalar or per run.
+    upper : float
+        Upper end of the search as a fraction of ``(1 − δ)μ``.
+    iterations : int
+        Golden-section iterations (the bracket shrinks by 0.618 each).
+    accuracy : str
+        Simulation preset.
+    delta : float
+        Regularisation width.
+
+    Returns
+    -------
+    xarray.DataArray
+        ``s_jam(run)`` (dimensionless) with attribute ``rms_residual_mm``.
+    """
+    from .simulate import simulate
+
+    ds = canonical(measured)
+    h_meas = ds["h"].values[:, 1:]
+    mu = ds["mu"].values.astype(float)
+
+    def cost(s: NDArray) -> NDArray:
+        sim = simulate(ds, c, law="ndt-jam", s_jam=s, accuracy=accuracy, delta=delta)
+        d = (sim["h"].values[:, 1:] - h_meas) ** 2
+        return np.nanmean(d.reshape(d.shape[0], -1), axis=1)
+
+    lo = np.zeros_like(mu)
+    hi = upper * (1.0 - delta) * mu
+    g = (math.sqrt(5.0) - 1.0) / 2.0
+    x1, x2 = hi - g * (hi - lo), lo + g * (hi - lo)
+    f1, f2 = cost(x1), cost(x2)
+    for _ in range(iterations):
+        left = f1 <= f2
+        hi = np.where(left, x2, hi)
+        lo = np.where(left, lo, x1)
+        x1n = np.where(left, hi - g * (hi - lo), x2)
+        x2n = np.where(left, x1, lo + g * (hi - lo))
+        x1, x2 = x1n, x2n
+        f_new = cost(np.where(left, x1, x2))
+        f1, f2 = np.where(left, f_new, f2), np.where(left, f1, f_new)
+    best = np.where(f1 <= f2, x1, x2)
+    rms = np.sqrt(np.minimum(f1, f2))
+    return xr.DataArray(best, dims="run", coords={"run": ds["run"].values}, name="s_jam",
+                        attrs={"units": "1", "long_name": "fitted jamming slope S_j",
+                               "rms_residual_mm": float(np.max(rms))})
+
+
+def validated_range_warnings(ds: xr.Dataset) -> list[str]:
+    """Return one message per run parameter outside the paper's validated range.
+
+    The paper validates the NDT law for ``v_vib = A·2πf`` in 10–200 mm/s and ``2 ≤ Γ ≤ 10``
+    (:data:`VALIDATED_V_VIB_MM_S`, :data:`VALIDATED_GAMMA`).  Outside, the simulation still
+    runs (the equation scales as ``t·c·v_vib``), but the law itself is extrapolated.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A profiles dataset (measured, a scene, or a simulation).
+
+    Returns
+    -------
+    list of str
+        Empty when every run is inside the range.
+
+    Examples
+    --------
+    >>> import ndt_xr
+    >>> validated_range_warnings(ndt_xr.paper_pile())
+    []
+    >>> validated_range_warnings(ndt_xr.paper_pile(amplitude=1.0))[0][:24]
+    'run 0: v_vib = 1.26e+03 '
+    """
+    ds = canonical(ds)
+    v = vibration_velocity(ds).values
+    gamma = peak_acceleration(ds).values
+    runs = ds["run"].values
+    out = []
+    lo_v, hi_v = VALIDATED_V_VIB_MM_S
+    lo_g, hi_g = VALIDATED_GAMMA
+    for i, label in enumerate(runs):
+        if not lo_v <= v[i] <= hi_v:
+            out.append(f"run {label}: v_vib = {v[i]:.3g} mm/s is outside the paper's validated "
+                       f"range {lo_v:g}-{hi_v:g} mm/s; the NDT law is extrapolated")
+        if not lo_g <= gamma[i] <= hi_g:
+            out.append(f"run {label}: Gamma = {gamma[i]:.3g} is outside the paper's validated "
+                       f"range {lo_g:g}-{hi_g:g}; the NDT law is extrapolated")
+    return out
