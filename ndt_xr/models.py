@@ -137,7 +137,7 @@ def relaxation_time(like: xr.Dataset, c) -> xr.DataArray:
     --------
     >>> import ndt_xr
     >>> tau = relaxation_time(ndt_xr.paper_pile(), 0.068)
-    >>> 1 < float(tau) < 10   # s, canonical scene
+    >>> 1 < float(tau[0]) < 10   # s, canonical scene
     True
     """
     ds = canonical(like)
