@@ -172,6 +172,11 @@ def analyze(
     chunks: int | None = typer.Option(
         None, "--chunks", help="Runs per dask chunk (lazy, bounded memory)."),
     progress: bool = typer.Option(False, "--progress", help="Show a progress bar."),
+    workers: int | None = typer.Option(
+        None, "--workers", help="Threads of the local dask scheduler (with --chunks or globs)."),
+    scheduler: str | None = typer.Option(
+        None, "--scheduler", help="Address (tcp://...) or scheduler file of a "
+        "dask.distributed cluster to compute on."),
 ) -> None:
     """Fit c of the NDT law per run, per condition (mean ± sd of repeats) and overall."""
     with one_line_errors():
@@ -185,9 +190,12 @@ def analyze(
             bin_spec = None
         else:
             bin_spec = _floats(bins, "--bins")
-        ds = _open(files, chunks)
-        result = ndt_xr.analyze(ds, point_list, window, bin_spec, s_jam=s_jam)
-        result = _compute(result, progress)
+        from ._dask import dask_context
+
+        with dask_context(workers, scheduler):
+            ds = _open(files, chunks)
+            result = ndt_xr.analyze(ds, point_list, window, bin_spec, s_jam=s_jam)
+            result = _compute(result, progress)
         empty = result["run"].values[np.asarray(result["n_samples"].values) == 0]
         if empty.size:
             raise ndt_xr.ProfileSchemaError(
