@@ -58,6 +58,7 @@ __all__ = [
     "Body",
     "CraterErasure",
     "CraterRelaxation",
+    "crater_sweep",
     "erased_crater",
     "get_body",
     "implied_eta",
@@ -665,6 +666,11 @@ def sweep(impactor_diameters: u.Quantity, **kwargs: Any):
         "source": "ndt_xr.crater.sweep (Tsuji, Otsuki & Katsuragi 2018 estimate)",
     })
     return ds
+
+
+#: The crater sweep under an unambiguous name (``ndt_xr.crater_sweep`` at package level;
+#: ``ndt-xr sweep`` is a different thing: a table of simulations).
+crater_sweep = sweep
 
 
 # --------------------------------------------------------------------------- simulation
