@@ -13,6 +13,7 @@ from importlib.metadata import version as _version
 
 from . import accessor as _accessor  # noqa: F401  (registers ds.ndt)
 from .analysis import analyze, fit_c, flux, kinematics, slope, velocity
+from .campaign import open_campaign, simulate_campaign, simulate_like, write_campaign
 from .compare import compare
 from .crater import CraterErasure, crater_sweep, erased_crater, relax_crater
 from .errors import (
@@ -82,6 +83,7 @@ __all__ = [
     "initial_from",
     "kinematics",
     "make_profiles",
+    "open_campaign",
     "open_profiles",
     "paper_pile",
     "peak_acceleration",
@@ -89,10 +91,13 @@ __all__ = [
     "relaxation_time",
     "save_profiles",
     "simulate",
+    "simulate_campaign",
+    "simulate_like",
     "simulate_model",
     "slope",
     "validate",
     "validated_range_warnings",
     "velocity",
     "vibration_velocity",
+    "write_campaign",
 ]
