@@ -70,6 +70,12 @@ def simulate(
                                help="rosenbrock | bdf | radau | euler (the paper's scheme)."),
     resolution: str | None = typer.Option(None, "--resolution",
                                           help="Solver node spacing (overrides --accuracy)."),
+    model: str | None = typer.Option(
+        None, "--model", help="auto | closed-form | linear | ndt | ndt-jam (auto: the "
+        "cheapest model within --tolerance; default: the plain NDT simulation)."),
+    tolerance: str | None = typer.Option(
+        None, "--tolerance", help="Wanted height error, e.g. 1e-3mm: picks the cheapest "
+        "numerical setting (and, with --model auto, the cheapest model) meeting it."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing --out."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar or summary."),
 ) -> None:
@@ -107,9 +113,13 @@ def simulate(
             )
             c_value = _c_values(c, template)
         res = quantity(resolution, "length", "--resolution")
+        tol = quantity(tolerance, "length", "--tolerance")
+        extra = {"model": model, "tolerance": tol}
+        for message in ndt_xr.validated_range_warnings(template):
+            typer.echo(f"warning: {message}", err=True)
         if quiet or not sys.stderr.isatty():
             sim = ndt_xr.simulate(template, c_value, accuracy=accuracy, method=method,
-                                  resolution=res)
+                                  resolution=res, **extra)
         else:
             with typer.progressbar(length=1000, label="simulating", file=sys.stderr) as bar:
                 state = {"done": 0}
@@ -120,7 +130,7 @@ def simulate(
                     state["done"] = target
 
                 sim = ndt_xr.simulate(template, c_value, accuracy=accuracy, method=method,
-                                      resolution=res, progress=advance)
+                                      resolution=res, progress=advance, **extra)
         ndt_xr.save_profiles(sim, out, overwrite=overwrite)
         if not quiet:
             v0 = sim["volume"].isel(time=0)
@@ -133,3 +143,7 @@ def simulate(
                 f"{sim.attrs['simulation_resolution_mm']:.3g} mm, "
                 f"{sim.attrs['simulation_steps']} steps); volume balance {balance:.1e}"
             )
+            if "simulation_model" in sim.attrs:
+                typer.echo(f"model: {sim.attrs['simulation_model_reason']}")
+            if "simulation_error_estimate_mm" in sim.attrs:
+                typer.echo(f"error estimate: {sim.attrs['simulation_error_estimate_mm']:.2g} mm")
