@@ -95,6 +95,15 @@ def _encoding(ds: xr.Dataset) -> dict:
     return encoding
 
 
+def _file_mode(path: Path) -> int:
+    """Permissions for a new file at ``path``: the old file's, else 0666 less the umask."""
+    if path.exists():
+        return path.stat().st_mode & 0o777
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_to_netcdf(ds: xr.Dataset, path: str | os.PathLike, overwrite: bool = False,
                      encoding: dict | None = None) -> Path:
     """Write any dataset to ``path`` atomically with the netCDF4 engine.
@@ -124,6 +133,7 @@ def atomic_to_netcdf(ds: xr.Dataset, path: str | os.PathLike, overwrite: bool = 
     os.close(fd)
     try:
         ds.to_netcdf(tmp, engine=ENGINE, encoding=encoding, format="NETCDF4")
+        os.chmod(tmp, _file_mode(path))  # mkstemp makes 0600 files; keep usual permissions
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):

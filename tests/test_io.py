@@ -119,3 +119,14 @@ def test_overwrite_a_file_that_is_open_lazily(tmp_path, profiles):
     ndt_xr.save_profiles(changed, path, overwrite=True)
     lazy.close()
     np.testing.assert_array_equal(ndt_xr.open_profiles(path).h.values, profiles.h.values * 2)
+
+
+def test_written_files_have_ordinary_permissions(tmp_path, profiles):
+    import os
+
+    mask = os.umask(0o022)
+    try:
+        path = ndt_xr.save_profiles(profiles, tmp_path / "p.nc")
+    finally:
+        os.umask(mask)
+    assert path.stat().st_mode & 0o777 == 0o644
