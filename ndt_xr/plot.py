@@ -97,28 +97,37 @@ def flux_vs_slope(ds: xr.Dataset, run=None) -> Figure:
 def collapse(ds: xr.Dataset, run=None) -> Figure:
     """Fig. 3(b): q/h against slope with the NDT curve of the fitted (pooled) c.
 
-    The curve uses the mean μ and v_vib of the runs shown; with several conditions
-    the velocities are scaled by each run's v_vib/μ² onto one curve φ(S).
+    For one condition (one v_vib and μ) the axes are the paper's, |∇h| and q/h [mm/s].
+    With several, each sample is scaled onto the universal curve of the law:
+    x = |∇h|/μ and y = (q/h)·μ/v_vib, for which the NDT law reads y = c·x/(1 − x²).
     """
     a = _analysis(ds)
     sel = a if run is None else a.isel(run=[_run_index(a, run)])
     fig, ax = _figure()
     single = np.unique(sel["v_vib"].values).size == 1 and np.unique(sel["mu"].values).size == 1
-    scale = xr.ones_like(sel["v_vib"]) if single else sel["mu"] ** 2 / sel["v_vib"]
+    if single:
+        xs, ys = sel["slope"], sel["velocity"]
+    else:
+        xs, ys = sel["slope"] / sel["mu"], sel["velocity"] * sel["mu"] / sel["v_vib"]
     for k, p in enumerate(sel["point"].values):
-        ax.scatter(sel["slope"].isel(point=k).values.ravel(),
-                   (sel["velocity"].isel(point=k) * scale).values.ravel(), s=10,
+        ax.scatter(xs.isel(point=k).values.ravel(), ys.isel(point=k).values.ravel(), s=10,
                    label=f"r = {p:g} mm")
     svg, sgg = float(sel["sum_wvg"].sum()), float(sel["sum_wgg"].sum())
     c = svg / sgg if sgg > 0 else np.nan
-    mu = float(sel["mu"].mean())
-    s = np.linspace(0.0, 0.97 * mu, 200)
-    factor = float(sel["v_vib"].mean()) / mu**2 if single else 1.0
-    ax.plot(s, c * factor * phi(s, mu, delta=0.0), "k--", label=f"NDT fit, c = {c:.3f}")
-    ax.axvline(mu, color="k", lw=1)
-    ax.set_xlabel("|∇h|")
-    ax.set_ylabel("q/h [mm/s]" if single else "(q/h)·μ²/v_vib")
-    ax.set_ylim(bottom=0)
+    if single:
+        mu = float(sel["mu"].values[0])
+        s = np.linspace(0.0, 0.97 * mu, 200)
+        curve = c * float(sel["v_vib"].values[0]) / mu**2 * phi(s, mu, delta=0.0)
+        ax.axvline(mu, color="k", lw=1)
+    else:
+        s = np.linspace(0.0, 0.97, 200)
+        curve = c * phi(s, 1.0, delta=0.0)  # x/(1 - x²)
+        ax.axvline(1.0, color="k", lw=1)
+    ax.plot(s, curve, "k--", label=f"NDT fit, c = {c:.3f}")
+    ax.set_xlabel("|∇h|" if single else "|∇h| / μ")
+    ax.set_ylabel("q/h [mm/s]" if single else "(q/h)·μ / v_vib")
+    finite = ys.values[np.isfinite(ys.values)]
+    ax.set_ylim(0, 1.3 * float(np.max(finite, initial=0.0)) or None)
     ax.legend(fontsize=7)
     return fig
 
@@ -140,6 +149,11 @@ def c_vs_vvib(ds: xr.Dataset) -> Figure:
     for sgn in (-1, 1):
         ax.axhline(mean + sgn * std, color="k", lw=1, ls="--")
     ax.set_xscale("log")
+    from matplotlib.ticker import ScalarFormatter
+
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.xaxis.set_minor_formatter(ScalarFormatter())
+    ax.tick_params(axis="x", which="minor", labelsize=6)
     ax.set_xlabel("v_vib [mm/s]")
     ax.set_ylabel("c")
     fig.colorbar(sc, ax=ax, label="f [Hz]")
