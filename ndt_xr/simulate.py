@@ -410,6 +410,8 @@ def _as_dataset(ds: xr.Dataset, h_sim: NDArray, result, c_run: NDArray,
         "simulation_modulated": int(setting["modulated"]),
         "simulation_steps": int(stats["steps"]),
         "simulation_rejected_steps": int(stats["rejected"]),
+        "simulation_min_step_s": float(stats.get("min_step", float("nan"))),
+        "simulation_max_step_s": float(stats.get("max_step", float("nan"))),
         "ndt_xr_version": __version__,
     }
     return canonical(out)
