@@ -4,8 +4,9 @@ A *condition* is one (material, amplitude, frequency) triple; the paper repeats 
 three times.  Per condition this module gives the mean, standard deviation
 (ddof = 1), standard error and count of the per-run c, and a *pooled* fit of c over all
 (bin, point) samples of the condition's runs.  The grouping is a one-hot matrix
-(run × condition) built from the small per-run labels, so the reductions are plain
-xarray dot products that stay lazy on dask input (no Python loop over runs).
+(run → condition index) built from the small per-run labels; the statistics are
+``np.bincount`` sums inside :func:`xarray.apply_ufunc`, lazy on dask input (the per-run
+results, one float each, are gathered into one chunk) and without a loop over runs.
 """
 
 from __future__ import annotations
@@ -22,6 +23,15 @@ def _set(da: xr.DataArray, name: str, units: str | None, long_name: str) -> xr.D
     da.attrs = {"long_name": long_name} if units is None else {"units": units,
                                                                "long_name": long_name}
     return da
+
+
+def _significant(x: np.ndarray, digits: int = 9) -> np.ndarray:
+    """Round to ``digits`` significant digits (vectorised), so 0.1 + 0.2 groups with 0.3."""
+    x = np.asarray(x, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        exponent = np.floor(np.log10(np.abs(x)))
+    scale = 10.0 ** np.where(np.isfinite(exponent), digits - 1 - exponent, 0.0)
+    return np.round(x * scale) / scale
 
 
 def condition_index(ds: xr.Dataset) -> tuple[np.ndarray, pd.DataFrame]:
@@ -51,8 +61,8 @@ def condition_index(ds: xr.Dataset) -> tuple[np.ndarray, pd.DataFrame]:
         mat = np.full(amp.shape, "", dtype=object)
     frame = pd.DataFrame({
         "material": mat,
-        "amplitude": [float(f"{a:.9g}") for a in amp],
-        "frequency": [float(f"{f:.9g}") for f in freq],
+        "amplitude": _significant(amp),
+        "frequency": _significant(freq),
     })
     keys = pd.MultiIndex.from_frame(frame)
     index, _ = pd.factorize(keys, sort=False)
@@ -83,25 +93,17 @@ def conditions(fit: xr.Dataset) -> xr.Dataset:
     """
     index, table = condition_index(fit)
     ncond = len(table)
-    onehot = np.zeros((index.size, ncond))
-    onehot[np.arange(index.size), index] = 1.0
-    m = xr.DataArray(onehot, dims=("run", "condition"),
-                     coords={"run": fit["run"].values, "condition": np.arange(ncond)})
-    c = fit["c"]
-    ok = c.notnull()
-    n = xr.dot(ok.astype(float), m, dim="run")
-    mean = xr.dot(c.fillna(0.0), m, dim="run") / n
-    mean_of_run = xr.dot(m, mean.fillna(0.0), dim="condition")
-    dev2 = ((c - mean_of_run) ** 2).fillna(0.0)
-    std = np.sqrt(xr.dot(dev2, m, dim="run") / (n - 1))
-    sem = std / np.sqrt(n)
-    svg = xr.dot(fit["sum_wvg"], m, dim="run")
-    sgg = xr.dot(fit["sum_wgg"], m, dim="run")
-    svv = xr.dot(fit["sum_wvv"], m, dim="run")
-    npts = xr.dot(fit["n_points"].astype(float), m, dim="run")
-    pooled = svg / sgg
-    ssr = np.maximum(svv - 2 * pooled * svg + pooled**2 * sgg, 0.0)
-    pooled_se = np.sqrt(ssr / ((npts - 1) * sgg))
+    inputs = [fit["c"], fit["sum_wvg"], fit["sum_wgg"], fit["sum_wvv"],
+              fit["n_points"].astype(float)]
+    outs = xr.apply_ufunc(
+        _group_kernel, *inputs,
+        input_core_dims=[["run"]] * len(inputs),
+        output_core_dims=[["condition"]] * 6,
+        kwargs={"index": index, "ncond": ncond},
+        dask="parallelized", output_dtypes=[float] * 6,
+        dask_gufunc_kwargs={"output_sizes": {"condition": ncond}, "allow_rechunk": True},
+    )
+    mean, std, sem, n, pooled, pooled_se = outs
     first = table["first_run"].to_numpy()
     coords = {
         "condition": ("condition", np.arange(ncond), {"long_name": "condition number"}),
@@ -113,17 +115,16 @@ def conditions(fit: xr.Dataset) -> xr.Dataset:
                                 {"units": "Hz", "long_name": "vibration frequency f"}),
     }
     out = xr.Dataset({
-        "c_mean": _set(mean.where(n >= 1), "c_mean", "1", "mean of c over repeats"),
-        "c_std": _set(std.where(n >= 2), "c_std", "1",
-                      "standard deviation of c over repeats (ddof=1)"),
-        "c_sem": _set(sem.where(n >= 2), "c_sem", "1", "standard error of the mean of c"),
+        "c_mean": _set(mean, "c_mean", "1", "mean of c over repeats"),
+        "c_std": _set(std, "c_std", "1", "standard deviation of c over repeats (ddof=1)"),
+        "c_sem": _set(sem, "c_sem", "1", "standard error of the mean of c"),
         "n_runs": _set(n.astype(int), "n_runs", "1", "number of runs with a finite c"),
-        "c_pooled": _set(pooled.where(npts >= 1), "c_pooled", "1",
+        "c_pooled": _set(pooled, "c_pooled", "1",
                          "c fitted to all samples of the condition's runs"),
-        "c_pooled_stderr": _set(pooled_se.where(npts >= 2), "c_pooled_stderr", "1",
+        "c_pooled_stderr": _set(pooled_se, "c_pooled_stderr", "1",
                                 "standard error of the pooled c"),
     })
-    out = out.drop_vars("condition").assign_coords(coords)
+    out = out.assign_coords(coords)
     for name, units, long_name in (
         ("mu", "1", "friction coefficient mu of the condition"),
         ("v_vib", "mm s-1", "vibration velocity A*2*pi*f of the condition"),
@@ -137,6 +138,37 @@ def conditions(fit: xr.Dataset) -> xr.Dataset:
         index, dims="run", coords={"run": fit["run"].values},
         attrs={"long_name": "condition number of the run"})
     return out
+
+
+def _group_kernel(c, svg, sgg, svv, npts, *, index, ncond):
+    """Per-condition statistics of 1-D per-run arrays (np.bincount, no loop over runs)."""
+    ok = np.isfinite(c)
+    idx = index[ok]
+
+    def total(x):
+        return np.bincount(idx, weights=x[ok], minlength=ncond)
+
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n = np.bincount(idx, minlength=ncond).astype(float)
+        mean = total(c) / n
+        dev2 = np.zeros_like(c)
+        dev2[ok] = (c[ok] - mean[idx]) ** 2
+        std = np.sqrt(total(dev2) / (n - 1))
+        sem = std / np.sqrt(n)
+        # pooled fit over all samples of the condition (runs without a fit add nothing)
+        def pool(x):
+            return np.bincount(index, weights=np.nan_to_num(x), minlength=ncond)
+
+        a, b, v, m = pool(svg), pool(sgg), pool(svv), pool(npts)
+        pooled = a / b
+        ssr = np.maximum(v - 2 * pooled * a + pooled**2 * b, 0.0)
+        pooled_se = np.sqrt(ssr / ((m - 1) * b))
+    mean = np.where(n >= 1, mean, np.nan)
+    std = np.where(n >= 2, std, np.nan)
+    sem = np.where(n >= 2, sem, np.nan)
+    pooled = np.where(m >= 1, pooled, np.nan)
+    pooled_se = np.where(m >= 2, pooled_se, np.nan)
+    return mean, std, sem, n, pooled, pooled_se
 
 
 def overall(fit: xr.Dataset) -> xr.Dataset:
