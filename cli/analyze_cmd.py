@@ -36,31 +36,12 @@ def _open(files: list[Path], chunks: int | None):
 
 
 def _compute(result, progress: bool):
-    """Compute a lazy result, with a progress bar on the local scheduler."""
-    import dask
-
-    if not any(dask.is_dask_collection(v) for v in result.variables.values()):
-        return result.load()
+    """Compute a lazy result on the active scheduler, optionally with progress on stderr."""
     try:
-        from distributed import get_client
-
-        client = get_client()
-    except (ImportError, ValueError):
-        client = None
-    if client is not None:
-        if progress:
-            from distributed import progress as dprogress
-
-            persisted = result.persist()
-            dprogress(persisted)
-            return persisted.compute()
+        from ndt_xr.campaign import compute
+    except ImportError:  # pragma: no cover - campaign module absent
         return result.compute()
-    if progress:
-        from dask.diagnostics import ProgressBar
-
-        with ProgressBar(out=__import__("sys").stderr):
-            return result.compute()
-    return result.compute()
+    return compute(result, progress=progress)
 
 
 def summary_json(result) -> dict:
