@@ -188,8 +188,8 @@ def measured_vs_simulated(measured: xr.Dataset, simulated: xr.Dataset, run=None,
         ax.plot(b["r"].values, b["h"].isel(run=ib, time=tb[j]).values, "-", lw=1, color=colour)
     ax.set_xlabel("r [mm]")
     ax.set_ylabel("h [mm]")
-    ax.set_title(f"run {a['run'].values[i]}: measured (dots), NDT model (lines)")
-    ax.legend(fontsize=7)
+    ax.set_title(f"run {a['run'].values[i]}", fontsize=9)
+    ax.legend(fontsize=7, title="dots: measured\nlines: NDT model", title_fontsize=7)
     return fig
 
 
