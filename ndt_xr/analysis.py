@@ -291,6 +291,8 @@ def _prepare(ds: xr.Dataset, points, bins, window=None):
 
 
 def _apply(kernel, h: xr.DataArray, n_out: int, nbin: int, npoint: int, kwargs: dict):
+    if h.chunks is not None and (len(h.chunksizes["time"]) > 1 or len(h.chunksizes["r"]) > 1):
+        h = h.chunk({"time": -1, "r": -1})  # the kernels need whole profiles and times
     outs = xr.apply_ufunc(
         kernel,
         h,

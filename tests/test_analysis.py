@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import xarray as xr
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import ndt_xr
 from ndt_xr import analysis as an
@@ -197,3 +199,26 @@ def test_accessor_delegates():
     xr.testing.assert_identical(ds.ndt.fit_c(), an.fit_c(ds))
     xr.testing.assert_identical(ds.ndt.analyze(), an.analyze(ds))
     assert "c_mean" in ds.ndt.conditions()
+
+
+def test_time_chunked_input_is_rechunked():
+    ds = _small_campaign()
+    bad = ds.chunk({"run": 2, "time": 20})
+    xr.testing.assert_allclose(an.flux(bad).compute(), an.flux(ds), rtol=1e-13)
+
+
+@settings(max_examples=25, deadline=None)
+@given(slope=st.floats(0.01, 0.6), offset=st.floats(12.0, 40.0), seed=st.integers(0, 2**16),
+       dr=st.sampled_from([0.25, 0.5, 1.0]))
+def test_property_linear_profile_with_random_dropouts(slope, offset, seed, dr):
+    rng = np.random.default_rng(seed)
+    r = np.arange(0, 40 + 1e-9, dr)
+    t = np.linspace(0, 1, 21)
+    h = np.broadcast_to(offset + 0 * t[:, None] - slope * r[None, :], (1, t.size, r.size)).copy()
+    h[rng.random(h.shape) < 0.05] = np.nan
+    out = an.slope(_profiles(h, r, t), bins=[0, 0.5, 1.0])
+    np.testing.assert_allclose(out.slope.values, slope, rtol=1e-9)
+    expected = offset - slope * np.array(an.DEFAULT_POINTS)
+    np.testing.assert_allclose(out.height.values[0, 0], expected, rtol=1e-9)
+    q = an.flux(_profiles(h, r, t), bins=[0, 0.5, 1.0])
+    np.testing.assert_allclose(q.values, 0.0, atol=1e-9)  # nothing moves; dropouts add nothing
