@@ -197,6 +197,11 @@ def closed_form(like: xr.Dataset, c, *, n_modes: int = 200) -> xr.Dataset:
     basis_out = j0(lam[None, :, None] * xr_out[:, None, :])  # (run, mode, r)
     h = p["h0"][:, None, None] + np.einsum("rm,rtm,rmx->rtx", coef, decay, basis_out)
     h = np.where(xr_out[:, None, :] <= 1 + 1e-12, h, np.nan)
+    # the first slice is the given initial profile (the truncated series differs from it by
+    # its Gibbs error at the axis cusp, ~1e-3 of the relief with 200 modes; later slices
+    # converge quickly because high modes decay as exp(-λ_k² K h̄ t / r0²))
+    first = ds["h"].isel(time=0).values.astype(float)
+    h[:, 0] = np.where(np.isfinite(h[:, 0]), first, np.nan)
     # volume: ∫0^r0 J0(λ r/r0) 2π r dr = 2π r0² J1(λ)/λ
     weights = 2.0 * np.pi * p["r0"][:, None] ** 2 * (j1(lam) / lam)[None, :]
     volume = np.pi * p["r0"][:, None] ** 2 * p["h0"][:, None] + np.einsum(

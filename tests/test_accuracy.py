@@ -1,0 +1,87 @@
+"""The accuracy knob keeps its promise: the reported error estimate bounds the true error.
+
+Scenes are those of the work–precision study (benchmarks/work_precision.py): the canonical
+scene (maximum slope 0.9μ) and the steep ones (0.99μ, 1.2μ).  The true error is the maximum
+|Δh| over output times after t = 0 and output radii against a converged solution.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+import ndt_xr
+from ndt_xr.simulate import TOLERANCE_LADDER
+
+MU = 0.45
+C = 0.068
+SCENES = (0.9, 0.99, 1.2)  # initial maximum slope / μ
+
+
+@functools.cache
+def _scene(ratio: float, t_end: float = 5.0):
+    return ndt_xr.paper_pile(max_slope=ratio * MU, t_end=t_end, dt_out=min(0.1, t_end))
+
+
+@functools.cache
+def _converged(ratio: float, t_end: float = 5.0):
+    return ndt_xr.simulate(_scene(ratio, t_end), C, resolution=0.025, rtol=1e-9, atol=1e-11)
+
+
+def _error(sim, ref) -> float:
+    return float(np.nanmax(np.abs(sim["h"].values[:, 1:] - ref["h"].values[:, 1:])))
+
+
+@pytest.mark.parametrize("ratio", SCENES)
+@pytest.mark.parametrize("accuracy", ["fast", "default"])
+def test_estimate_bounds_error_rosenbrock(ratio, accuracy):
+    sim = ndt_xr.simulate(_scene(ratio), C, accuracy=accuracy, error_estimate=True)
+    est = sim.attrs["simulation_error_estimate_mm"]
+    err = _error(sim, _converged(ratio))
+    assert err <= est
+    assert est <= 5 * err  # and it is not uselessly loose
+    assert float(sim["error_estimate"].max()) == est
+    assert sim["error_estimate"].attrs["units"] == "mm"
+
+
+@pytest.mark.parametrize("ratio", SCENES)
+@pytest.mark.parametrize("method", ["bdf", "radau"])
+def test_estimate_bounds_error_scipy(ratio, method):
+    sim = ndt_xr.simulate(_scene(ratio), C, accuracy="fast", method=method, error_estimate=True)
+    assert _error(sim, _converged(ratio)) <= sim.attrs["simulation_error_estimate_mm"]
+
+
+def test_estimate_bounds_error_paper_scheme():
+    like = _scene(0.9, 0.2)
+    sim = ndt_xr.simulate(like, C, method="euler", error_estimate=True)
+    assert _error(sim, _converged(0.9, 0.2)) <= sim.attrs["simulation_error_estimate_mm"]
+
+
+@pytest.mark.parametrize("ratio", SCENES)
+@pytest.mark.parametrize("tolerance", [1e-2, 1e-3, 2e-4])
+def test_tolerance_is_met(ratio, tolerance):
+    sim = ndt_xr.simulate(_scene(ratio), C, tolerance=tolerance)
+    assert sim.attrs["simulation_error_estimate_mm"] <= tolerance
+    assert sim.attrs["simulation_tolerance_mm"] == tolerance
+    assert _error(sim, _converged(ratio)) <= tolerance
+
+
+def test_tolerance_picks_the_cheapest_rung():
+    loose = ndt_xr.simulate(_scene(0.9), C, tolerance=1e-2)
+    tight = ndt_xr.simulate(_scene(0.9), C, tolerance=2e-4)
+    assert loose.attrs["simulation_resolution_mm"] == TOLERANCE_LADDER[0].resolution
+    assert tight.attrs["simulation_resolution_mm"] < loose.attrs["simulation_resolution_mm"]
+
+
+def test_unreachable_tolerance_is_a_clear_error():
+    like = ndt_xr.paper_pile(t_end=0.2)
+    with pytest.raises(ndt_xr.ParameterError, match="loosen the tolerance"):
+        ndt_xr.simulate(like, C, tolerance=1e-12)
+
+
+def test_default_preset_meets_the_foundation_target():
+    """The default is within 2e-4 mm on the canonical scene (issue 2)."""
+    sim = ndt_xr.simulate(_scene(0.9), C)
+    assert _error(sim, _converged(0.9)) < 2e-4
