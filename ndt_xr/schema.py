@@ -39,8 +39,8 @@ __all__ = [
     "SCHEMA_VERSION",
     "Field",
     "canonical",
-    "edge_height",
     "disk_radius",
+    "edge_height",
     "make_profiles",
     "peak_acceleration",
     "validate",
@@ -123,7 +123,8 @@ def _check_structure(ds: xr.Dataset) -> None:
             raise _fail(field.name, f"has dims {var.dims}", f"it must have dims {allowed}")
         if field.physical_type is not None:
             _units_of(var, field)
-            if not np.issubdtype(var.dtype, np.number) or np.issubdtype(var.dtype, np.complexfloating):
+            dtype = var.dtype
+            if not np.issubdtype(dtype, np.number) or np.issubdtype(dtype, np.complexfloating):
                 raise _fail(field.name, f"has non-numeric dtype {var.dtype}",
                             "store real numbers")
 
@@ -163,7 +164,8 @@ def _check_values(ds: xr.Dataset) -> None:
     empty = np.all(np.isnan(h.reshape(h.shape[0], -1)), axis=1) if h.size else []
     if np.any(empty):
         labels = ", ".join(str(x) for x in runs[np.asarray(empty)])
-        raise _fail("h", f"is all NaN for run(s) {labels}", "drop those runs with ds.drop_sel(run=[...])")
+        raise _fail("h", f"is all NaN for run(s) {labels}",
+                    "drop those runs with ds.drop_sel(run=[...])")
 
 
 def validate(ds: xr.Dataset) -> xr.Dataset:
@@ -227,7 +229,8 @@ def canonical(ds: xr.Dataset) -> xr.Dataset:
         attrs["long_name"] = field.long_name
         data = data.copy(deep=False)
         data.attrs = attrs
-        data.encoding = {k: v for k, v in var.encoding.items() if k in ("dtype", "zlib", "complevel")}
+        data.encoding = {k: v for k, v in var.encoding.items()
+                         if k in ("dtype", "zlib", "complevel")}
         if field.name in out.coords and field.name in out.dims:
             out = out.assign_coords({field.name: data})
         else:
@@ -355,7 +358,8 @@ def make_profiles(
         "mu": (*per_run(mu), {"units": "1"}),
     }
     if material is not None:
-        data_vars["material"] = ("run", np.broadcast_to(np.asarray(material, dtype=str), (n_run,)).copy())
+        names = np.broadcast_to(np.asarray(material, dtype=str), (n_run,)).copy()
+        data_vars["material"] = ("run", names)
     for name, value in (("r0", r0), ("h0", h0)):
         if value is not None:
             value = np.asarray(value, dtype=float)

@@ -306,7 +306,7 @@ def _rosenbrock(disc: _Discretisation, h_init: NDArray, t_out: NDArray, rtol: fl
     nonauto = p.modulation is not None
 
     g = p.g(t)
-    f0, e0 = disc.rhs(y, g)
+    f0, _ = disc.rhs(y, g)
     scale = atol + rtol * np.abs(y)
     fmax = float(np.max(np.abs(f0) / scale))
     step = 0.01 / fmax if fmax > 0 else (t_end - t)
@@ -323,8 +323,8 @@ def _rosenbrock(disc: _Discretisation, h_init: NDArray, t_out: NDArray, rtol: fl
         if nonauto:
             eps = 1e-7 * max(1.0, abs(t))
             g_eps = p.g(t + eps)
-            f_eps, e_eps = disc.rhs(y, g_eps)
-            tdot, tdot_edge = (f_eps - f0) / eps, (e_eps - e0) / eps
+            f_eps, _ = disc.rhs(y, g_eps)
+            tdot = (f_eps - f0) / eps
         lu = _Tridiagonal(lower, diag, upper, step * _D)
         hd = step * _D
         rhs1 = f0 + hd * tdot if nonauto else f0
@@ -336,7 +336,7 @@ def _rosenbrock(disc: _Discretisation, h_init: NDArray, t_out: NDArray, rtol: fl
         k2 = z + k1
         y_new = y + step * k2
         g2 = p.g(t + step)
-        f2, e2 = disc.rhs(y_new, g2)
+        f2, _ = disc.rhs(y_new, g2)
         rhs3 = f2 - _E32 * (k2 - f1) - 2.0 * (k1 - f0)
         if nonauto:
             rhs3 = rhs3 + hd * tdot
@@ -352,7 +352,7 @@ def _rosenbrock(disc: _Discretisation, h_init: NDArray, t_out: NDArray, rtol: fl
             outflow -= 2.0 * np.pi * step * edge_k2
             reg_time += step * disc.regularised(y)
             t += step
-            y, f0, e0, g = y_new, f2, e2, g2
+            y, f0, g = y_new, f2, g2
             steps += 1
             min_step, max_step = min(min_step, step), max(max_step, step)
             if steps > max_steps:

@@ -110,7 +110,7 @@ def test_missing_units_is_a_unit_error_with_the_fix():
 
 
 def test_not_a_dataset():
-    with pytest.raises(ProfileSchemaError, match="xarray.Dataset"):
+    with pytest.raises(ProfileSchemaError, match=r"xarray\.Dataset"):
         ndt_xr.validate(np.zeros(3))
 
 
