@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 import xarray as xr
-from ndt_xr_cli.main import app
 from typer.testing import CliRunner
 
 import ndt_xr
+from ndt_xr_cli.main import app
 
 runner = CliRunner()
 

@@ -6,10 +6,10 @@ import json
 
 import numpy as np
 import pytest
-from ndt_xr_cli.main import app
 from typer.testing import CliRunner
 
 import ndt_xr
+from ndt_xr_cli.main import app
 
 
 def _ds(h, r=None, t=None, run=None):

@@ -6,11 +6,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from ndt_xr_cli.main import app
 from typer.testing import CliRunner
 
 import ndt_xr
 from ndt_xr.importers import import_profiles
+from ndt_xr_cli.main import app
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "datasets" / "example_export"
 

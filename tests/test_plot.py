@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from ndt_xr_cli.main import app
 from typer.testing import CliRunner
 
 import ndt_xr
 from ndt_xr import plot
+from ndt_xr_cli.main import app
 
 
 @pytest.fixture(scope="module")
