@@ -217,6 +217,11 @@ def _fill_along_r(y: np.ndarray, x: np.ndarray) -> np.ndarray:
     m = np.isfinite(y)
     if m.all():
         return y
+    rows = ~m.all(axis=-1)
+    if rows.sum() < rows.size:  # fill only the profiles that have a gap
+        out = y.copy()
+        out[rows] = _fill_along_r(y[rows], x)
+        return out
     n = y.shape[-1]
     idx = np.broadcast_to(np.arange(n), y.shape)
     prev = np.maximum.accumulate(np.where(m, idx, -1), axis=-1)
@@ -281,13 +286,13 @@ def _slope_kernel(h, r, points, i_s, i_e, window):
 # -------------------------------------------------------------------- public API
 
 
-def _prepare(ds: xr.Dataset, points, bins, window=None):
-    c = canonical(ds)
+def _prepare(c: xr.Dataset, points, bins, window=None):
+    """Check points, window and bins against a *canonical* dataset ``c``."""
     r = np.asarray(c["r"].values, dtype=float)
     time = np.asarray(c["time"].values, dtype=float)
     p = _check_points(r, DEFAULT_POINTS if points is None else points, window)
     i_s, i_e = _resolve_bins(time, bins)
-    return c, r, time, p, i_s, i_e
+    return r, time, p, i_s, i_e
 
 
 def _apply(kernel, h: xr.DataArray, n_out: int, nbin: int, npoint: int, kwargs: dict):
@@ -331,7 +336,11 @@ def flux(ds: xr.Dataset, points: Sequence[float] | None = None, bins=None) -> xr
     ParameterError
         Points outside r, or bins outside the sampled times.
     """
-    c, r, time, p, i_s, i_e = _prepare(ds, points, bins)
+    return _flux(canonical(ds), points, bins)
+
+
+def _flux(c: xr.Dataset, points, bins) -> xr.DataArray:
+    r, time, p, i_s, i_e = _prepare(c, points, bins)
     dt = time[i_e] - time[i_s]
     (q,) = _apply(_flux_kernel, c["h"], 1, i_s.size, p.size,
                   {"r": r, "points": p, "i_s": i_s, "i_e": i_e, "dt": dt,
@@ -363,7 +372,11 @@ def slope(ds: xr.Dataset, points: Sequence[float] | None = None,
     xarray.Dataset
         ``slope`` [1] and ``height`` [mm], dims (run, bin, point).
     """
-    c, r, time, p, i_s, i_e = _prepare(ds, points, bins, window)
+    return _slope(canonical(ds), points, window, bins)
+
+
+def _slope(c: xr.Dataset, points, window, bins) -> xr.Dataset:
+    r, time, p, i_s, i_e = _prepare(c, points, bins, window)
     s, hp = _apply(_slope_kernel, c["h"], 2, i_s.size, p.size,
                    {"r": r, "points": p, "i_s": i_s, "i_e": i_e, "window": float(window)})
     out = xr.Dataset({"slope": _set(s, "slope", *_KINEMATICS_ATTRS["slope"]),
@@ -395,9 +408,12 @@ def kinematics(ds: xr.Dataset, points: Sequence[float] | None = None,
     with dims (run, bin, point); ``amplitude``, ``frequency``, ``mu``, ``v_vib``,
     ``gamma`` (and ``material``) per run.  Parameters as in :func:`slope`.
     """
-    c = canonical(ds)
-    q = flux(c, points, bins)
-    sl = slope(c, points, window, bins)
+    return _kinematics(canonical(ds), points, window, bins)
+
+
+def _kinematics(c: xr.Dataset, points, window, bins) -> xr.Dataset:
+    q = _flux(c, points, bins)
+    sl = _slope(c, points, window, bins)
     v = _set(q / sl["height"], "velocity", *_KINEMATICS_ATTRS["velocity"])
     out = xr.Dataset({"q": q, "slope": sl["slope"], "height": sl["height"], "velocity": v})
     out = out.merge(_run_parameters(c))
@@ -417,17 +433,12 @@ def velocity(ds: xr.Dataset, points: Sequence[float] | None = None,
 
 
 def _design(kin: xr.Dataset, s_jam: float | None):
-    """Return (v, g, used mask) and the exclusion counts."""
-    v, s = kin["velocity"], kin["slope"]
-    mu, vv = kin["mu"], kin["v_vib"]
+    """Return (finite, steep, used) masks of the fit samples (for the free-mu fit)."""
+    v, s, mu = kin["velocity"], kin["slope"], kin["mu"]
     finite = np.isfinite(v) & np.isfinite(s)
     steep = finite & (s >= mu)
     jam = (finite & ~steep & (s < s_jam)) if s_jam else xr.zeros_like(finite, dtype=bool)
-    used = finite & ~steep & ~jam
-    s_ok = s.where(used, 0.0)
-    g = xr.apply_ufunc(phi, s_ok, mu, kwargs={"delta": 0.0}, dask="parallelized",
-                       output_dtypes=[float]) * vv / mu**2
-    return v.where(used, 0.0), g.where(used, 0.0), used, finite, steep, jam
+    return finite, steep, finite & ~steep & ~jam
 
 
 def _obs_dims(da: xr.DataArray) -> list[str]:
@@ -470,28 +481,28 @@ def fit_c(ds: xr.Dataset, points: Sequence[float] | None = None,
         ``sum_wgg``, ``sum_wvv`` used by the pooled per-condition fit.
     """
     kin = _as_kinematics(ds, points, window, bins)
-    v, g, used, finite, steep, jam = _design(kin, s_jam)
-    w = used.astype(float) if weights is None else (weights * used).fillna(0.0)
     dims = _obs_dims(kin["velocity"])
-    svg = (w * v * g).sum(dims)
-    sgg = (w * g * g).sum(dims)
-    svv = (w * v * v).sum(dims)
-    n = used.sum(dims)
-    c = svg / sgg
-    ssr = (w * (v - c * g) ** 2).sum(dims)
-    se = np.sqrt(ssr / ((n - 1) * sgg))
-    c = c.where(n >= 1)
-    se = se.where(n >= 2)
+    inputs = [kin["velocity"], kin["slope"], kin["mu"], kin["v_vib"]]
+    core = [dims, dims, [], []]
+    if weights is not None:
+        inputs.append(xr.broadcast(weights, kin["velocity"])[0])
+        core.append(dims)
+    c, se, n, n_steep, n_nonfinite, n_jam, svg, sgg, svv = xr.apply_ufunc(
+        _fit_kernel, *inputs,
+        input_core_dims=core, output_core_dims=[[]] * 9,
+        kwargs={"ncore": len(dims), "s_jam": float(s_jam or 0.0)},
+        dask="parallelized", output_dtypes=[float, float, int, int, int, int, float, float, float],
+    )
     out = xr.Dataset({
         "c": _set(c, "c", "1", "relaxation efficiency c (NDT fit, mu fixed)"),
         "c_stderr": _set(se, "c_stderr", "1", "standard error of c"),
         "n_points": _set(n, "n_points", "1", "number of (bin, point) samples used in the fit"),
-        "n_excluded_steep": _set(steep.sum(dims), "n_excluded_steep", "1",
+        "n_excluded_steep": _set(n_steep, "n_excluded_steep", "1",
                                  "samples excluded because slope >= mu"),
-        "n_excluded_nonfinite": _set((~finite).sum(dims),
+        "n_excluded_nonfinite": _set(n_nonfinite,
                                      "n_excluded_nonfinite", "1",
                                      "samples excluded because velocity or slope is not finite"),
-        "n_excluded_jammed": _set(jam.sum(dims), "n_excluded_jammed", "1",
+        "n_excluded_jammed": _set(n_jam, "n_excluded_jammed", "1",
                                   "samples excluded because slope < jamming slope"),
         "sum_wvg": _set(svg, "sum_wvg", "mm2 s-2", "fit sum of w*v*g"),
         "sum_wgg": _set(sgg, "sum_wgg", "mm2 s-2", "fit sum of w*g*g"),
@@ -500,8 +511,40 @@ def fit_c(ds: xr.Dataset, points: Sequence[float] | None = None,
     out.attrs = {"mu": "fixed at each run's mu", "law": "bare NDT (delta = 0)",
                  "s_jam": float(s_jam or 0.0)}
     if free_mu:
+        _, _, used = _design(kin, s_jam)
+        w = used.astype(float) if weights is None else (weights * used).fillna(0.0)
         out = out.merge(_fit_free_mu(kin, c, w, used, dims))
     return out
+
+
+def _fit_kernel(v, s, mu, vv, w=None, *, ncore: int, s_jam: float):
+    """Closed-form fit of c per run.  v, s (w): (..., *obs); mu, vv: (...)."""
+    lead = v.shape[: v.ndim - ncore]
+    v = v.reshape(*lead, -1)
+    s = s.reshape(*lead, -1)
+    mu_b, vv_b = mu[..., None], vv[..., None]
+    finite = np.isfinite(v) & np.isfinite(s)
+    steep = finite & (s >= mu_b)
+    jam = finite & ~steep & (s < s_jam) if s_jam > 0 else np.zeros_like(finite)
+    used = finite & ~steep & ~jam
+    if w is None:
+        ww = used.astype(float)
+    else:
+        w = w.reshape(*lead, -1)
+        ww = np.where(used & np.isfinite(w), w, 0.0)
+    g = np.where(used, vv_b / mu_b**2 * phi(np.where(used, s, 0.0), mu_b, delta=0.0), 0.0)
+    vz = np.where(used, v, 0.0)
+    svg = np.sum(ww * vz * g, -1)
+    sgg = np.sum(ww * g * g, -1)
+    svv = np.sum(ww * vz * vz, -1)
+    n = used.sum(-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = svg / sgg
+        ssr = np.sum(ww * (vz - c[..., None] * g) ** 2, -1)
+        se = np.sqrt(ssr / ((n - 1) * sgg))
+    c = np.where(n >= 1, c, np.nan)
+    se = np.where(n >= 2, se, np.nan)
+    return (c, se, n, steep.sum(-1), (~finite).sum(-1), jam.sum(-1), svg, sgg, svv)
 
 
 def _lm_kernel(v, s, w, vv, c0, mu0, n_iter=60):
@@ -618,7 +661,7 @@ def analyze(ds: xr.Dataset, points: Sequence[float] | None = None,
     from .conditions import conditions, overall
 
     c = canonical(ds)
-    kin = kinematics(c, points, window, bins)
+    kin = _kinematics(c, points, window, bins)
     fit = fit_c(kin, s_jam=s_jam, free_mu=free_mu)
     out = kin.merge(fit)
     out["n_samples"] = _set(c["h"].count(("time", "r")), "n_samples", "1",

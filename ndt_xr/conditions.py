@@ -91,7 +91,10 @@ def conditions(fit: xr.Dataset) -> xr.Dataset:
         ``condition_mu``, ``condition_v_vib`` [mm/s], ``condition_gamma``; and
         ``condition`` (run) mapping each run to its condition.
     """
-    index, table = condition_index(fit)
+    names = [n for n in ("amplitude", "frequency", "material", "mu", "v_vib", "gamma")
+             if n in fit.variables]
+    meta = fit[names].compute()  # the small per-run labels, read in one pass
+    index, table = condition_index(meta)
     ncond = len(table)
     inputs = [fit["c"], fit["sum_wvg"], fit["sum_wgg"], fit["sum_wvv"],
               fit["n_points"].astype(float)]
@@ -130,8 +133,8 @@ def conditions(fit: xr.Dataset) -> xr.Dataset:
         ("v_vib", "mm s-1", "vibration velocity A*2*pi*f of the condition"),
         ("gamma", "1", "peak plate acceleration over gravity of the condition"),
     ):
-        if name in fit.variables:
-            values = np.asarray(fit[name].values, dtype=float)[first]
+        if name in meta.variables:
+            values = np.asarray(meta[name].values, dtype=float)[first]
             out[f"condition_{name}"] = xr.DataArray(
                 values, dims="condition", attrs={"units": units, "long_name": long_name})
     out["condition_of_run"] = xr.DataArray(

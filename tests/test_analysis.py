@@ -222,3 +222,16 @@ def test_property_linear_profile_with_random_dropouts(slope, offset, seed, dr):
     np.testing.assert_allclose(out.height.values[0, 0], expected, rtol=1e-9)
     q = an.flux(_profiles(h, r, t), bins=[0, 0.5, 1.0])
     np.testing.assert_allclose(q.values, 0.0, atol=1e-9)  # nothing moves; dropouts add nothing
+
+
+def test_fit_c_weights():
+    s = np.tile(np.linspace(0.05, 0.4, 12).reshape(1, 3, 4), (2, 1, 1))
+    kin = _kin(s, noise=0.05, seed=3)
+    plain = an.fit_c(kin)
+    doubled = an.fit_c(kin, weights=xr.full_like(kin.velocity, 2.0))
+    np.testing.assert_allclose(doubled.c.values, plain.c.values, rtol=1e-12)
+    w = xr.zeros_like(kin.velocity)
+    w[:, 0, :] = 1.0  # only the first bin counts
+    only = an.fit_c(kin, weights=w)
+    first = an.fit_c(kin.isel(bin=[0]))
+    np.testing.assert_allclose(only.c.values, first.c.values, rtol=1e-12)
