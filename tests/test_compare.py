@@ -74,3 +74,16 @@ def test_compare_cli(tmp_path):
     ndt_xr.save_profiles(_ds(1.0, r=np.arange(0.3, 40, 1.0)), other)
     res = runner.invoke(app, ["compare", str(meas), str(other)])
     assert res.exit_code == 2 and res.stderr.startswith("error: ")
+
+
+def test_accessor_simulate_compare_and_save(tmp_path):
+    like = ndt_xr.paper_pile(dt_out=0.25, dr=1.0, t_end=1.0)
+    sim = like.ndt.simulate(0.068)
+    assert sim.sizes == like.sizes
+    misfit = sim.ndt.compare(sim)
+    np.testing.assert_allclose(misfit.rms_misfit.values[np.isfinite(misfit.rms_misfit.values)],
+                               0.0)
+    path = sim.ndt.save(tmp_path / "s.nc")
+    back = ndt_xr.open_profiles(path)
+    np.testing.assert_array_equal(back.h.values, sim.h.values)
+    back.close()
