@@ -44,7 +44,7 @@ import numpy as np
 import xarray as xr
 
 from .errors import CoordinateMismatchError, ParameterError, ProfileIOError, ProfileSchemaError
-from .io import ENGINE, _encoding, _open_netcdf
+from .io import ENGINE, _encoding
 from .schema import canonical
 
 __all__ = [
@@ -123,31 +123,73 @@ def _scalar(ds: xr.Dataset, name: str) -> float | None:
     return None
 
 
-def _file_summary(path: Path) -> dict[str, Any]:
-    """Open one file lazily (no dask), validate it and return what must agree."""
-    ds = _open_netcdf(path)
+def _read_header(path: Path) -> tuple[xr.Dataset, Any]:
+    """Return a light dataset of ``path`` (small variables read, big ones as lazy zeros).
+
+    The file is read with :mod:`netCDF4` directly and closed at once, outside xarray's
+    file cache (a header check needs no cached handle); string variables (labels) are
+    not read here.  Returns the dataset and the disk chunk sizes of ``h``.
+    """
+    import dask.array as da
+    import netCDF4
+
+    if not path.exists():
+        raise ProfileIOError(f"{path}: no such file; check the path")
     try:
-        try:
-            c = canonical(ds)
-        except ProfileSchemaError as exc:
-            raise type(exc)(f"{path}: {exc}") from None
-        enc = ds["h"].encoding
-        disk = enc.get("chunksizes")
-        order = ds["h"].dims
-        run_disk = int(disk[order.index("run")]) if disk and not enc.get("contiguous") else 1
-        return {
-            "path": path,
-            "time": np.asarray(c["time"].values, dtype=float),
-            "r": np.asarray(c["r"].values, dtype=float),
-            "run": np.asarray(c["run"].values),
-            "n_run": int(c.sizes["run"]),
-            "itemsize": int(np.dtype(ds["h"].dtype).itemsize),
-            "run_disk_chunk": max(1, run_disk),
-            "r0": _scalar(c, "r0"),
-            "h0": _scalar(c, "h0"),
-        }
+        nc = netCDF4.Dataset(path, mode="r")
+    except OSError as exc:
+        raise ProfileIOError(
+            f"{path}: not a readable netCDF file ({type(exc).__name__}); give a netCDF "
+            "profiles file (see 'ndt-xr import' for profiler exports)") from exc
+    try:
+        variables: dict[str, Any] = {}
+        for name, var in nc.variables.items():
+            attrs = {k: var.getncattr(k) for k in var.ncattrs() if not k.startswith("_")}
+            big = ("time" in var.dimensions or "r" in var.dimensions) and var.ndim > 1
+            if big:
+                data = da.zeros(var.shape, dtype=var.dtype, chunks=var.shape)
+            elif var.dtype is str or np.dtype(var.dtype).kind in "SUO":
+                # labels are checked on the combined dataset: reading variable-length
+                # strings through a second handle of a file that is open elsewhere
+                # crashed netCDF4 1.7.5 (segmentation fault on a later open)
+                data = (np.arange(var.shape[0]) if var.ndim == 1 else
+                        np.zeros(var.shape, dtype=int)).astype(str)
+            else:
+                data = var[...]
+                data = np.ma.filled(data, np.nan) if np.ma.isMaskedArray(data) and \
+                    data.dtype.kind == "f" else np.asarray(data)
+            variables[name] = xr.Variable(var.dimensions, data, attrs)
+        chunking = nc.variables["h"].chunking() if "h" in nc.variables else None
+        coords = {k: v for k, v in variables.items() if v.dims == (k,)}
+        data_vars = {k: v for k, v in variables.items() if k not in coords}
+        ds = xr.Dataset(data_vars, coords=coords)
+        if "h" in ds.variables:
+            ds["h"].encoding["dims"] = ds["h"].dims
+        return ds, chunking
     finally:
-        ds.close()
+        nc.close()
+
+
+def _file_summary(path: Path) -> dict[str, Any]:
+    """Validate one file (headers and small variables only) and return what must agree."""
+    ds, chunking = _read_header(path)
+    try:
+        c = canonical(ds)
+    except ProfileSchemaError as exc:
+        raise type(exc)(f"{path}: {exc}") from None
+    order = ds["h"].dims
+    run_disk = int(chunking[order.index("run")]) if isinstance(chunking, list) else 1
+    return {
+        "path": path,
+        "time": np.asarray(c["time"].values, dtype=float),
+        "r": np.asarray(c["r"].values, dtype=float),
+        "run": np.asarray(c["run"].values),
+        "n_run": int(c.sizes["run"]),
+        "itemsize": int(np.dtype(ds["h"].dtype).itemsize),
+        "run_disk_chunk": max(1, run_disk),
+        "r0": _scalar(c, "r0"),
+        "h0": _scalar(c, "h0"),
+    }
 
 
 def _describe(values: np.ndarray, unit: str) -> str:
@@ -172,13 +214,27 @@ def _check_shared(summaries: list[dict[str, Any]]) -> None:
                     f"file of a campaign must share time and r (resample it, or simulate on "
                     f"the shared coordinates)"
                 )
-        for label in s["run"].tolist():
-            if label in seen:
-                raise CoordinateMismatchError(
-                    f"{s['path']}: run label {label!r} is also in {seen[label]}; run labels "
-                    "must be unique across the campaign (rename the runs of one file)"
-                )
-            seen[label] = s["path"]
+        if s["run"].dtype.kind not in "SUO":
+            for label in s["run"].tolist():
+                if label in seen:
+                    raise _duplicate(s["path"], label, seen[label])
+                seen[label] = s["path"]
+
+
+def _duplicate(path: Path, label: Any, other: Path) -> CoordinateMismatchError:
+    return CoordinateMismatchError(
+        f"{path}: run label {label!r} is also in {other}; run labels must be unique "
+        "across the campaign (rename the runs of one file)")
+
+
+def _check_labels(runs: np.ndarray, summaries: list[dict[str, Any]]) -> None:
+    """Name the file of the first repeated run label of the combined dataset."""
+    owner = np.repeat(np.arange(len(summaries)), [s["n_run"] for s in summaries])
+    seen: dict[Any, int] = {}
+    for label, k in zip(runs.tolist(), owner.tolist(), strict=True):
+        if label in seen:
+            raise _duplicate(summaries[k]["path"], label, summaries[seen[label]]["path"])
+        seen[label] = k
 
 
 def _runs_per_chunk(chunks, summaries: list[dict[str, Any]]) -> int:
@@ -295,11 +351,18 @@ def open_campaign(
         raise ProfileIOError(f"{paths[0]}...: cannot open the campaign ({exc})") from exc
     except ValueError as exc:  # a mismatch our checks did not foresee
         raise CoordinateMismatchError(f"cannot combine the files along run: {exc}") from exc
-    ds = canonical(ds)
+    closer = ds._close  # canonical() and assign() return datasets without it
+    try:
+        _check_labels(np.asarray(ds["run"].values), summaries)
+        ds = canonical(ds)
+    except Exception:
+        closer()
+        raise
     small = [name for name, var in ds.variables.items()
              if "time" not in var.dims and "r" not in var.dims]
     ds = ds.assign({name: ds[name].load() for name in small if name in ds.data_vars})
     ds.attrs["campaign_files"] = len(paths)
+    ds.set_close(closer)
     return ds
 
 
@@ -760,8 +823,8 @@ def simulate_campaign(
     start = 0
     for i, k in enumerate(sizes):
         cols = {name: values[start:start + k] for name, values in table.items()}
-        blocks.append(dask.delayed(_pile_block, pure=True, nout=4,
-                                   name=f"ndt-sweep-{token}-{i}")(cols, scene, simulate_options))
+        blocks.append(dask.delayed(_pile_block, pure=True, nout=4)(
+            cols, scene, simulate_options, dask_key_name=f"ndt-sweep-{token}-{i}"))
         start += k
     arrays = _assemble(blocks, sizes, proto.sizes["time"], proto.sizes["r"])
     base = xr.Dataset(
@@ -828,9 +891,9 @@ def simulate_like(like: xr.Dataset, c: Any, *, chunk_runs: int | None = None,
         sl = slice(start, start + k)
         meta = meta_all.isel(run=sl) if "run" in meta_all.dims else meta_all
         meta = meta.assign_coords(run=ds["run"].values[sl], time=ds["time"], r=ds["r"])
-        blocks.append(dask.delayed(_like_block, pure=True, nout=4,
-                                   name=f"ndt-simulate-like-{token}-{i}")(
-            first[sl], meta, c_run[sl], simulate_options))
+        blocks.append(dask.delayed(_like_block, pure=True, nout=4)(
+            first[sl], meta, c_run[sl], simulate_options,
+            dask_key_name=f"ndt-simulate-like-{token}-{i}"))
         start += k
     arrays = _assemble(blocks, sizes, ds.sizes["time"], ds.sizes["r"])
     base = meta_all.assign_coords(run=ds["run"], time=ds["time"], r=ds["r"])
