@@ -108,6 +108,7 @@ def summary_json(result) -> dict:
                      for a, b in zip(result["bin_start"].values, result["bin_end"].values,
                                      strict=True)],
             "mu": "fixed at each run's mu",
+            "flux_method": result.attrs.get("flux_method", "paper"),
         },
     }
 
@@ -150,6 +151,9 @@ def analyze(
         None, "--bins", help="'log' (default: 0.1*sqrt(2)^n s from t=0) or time edges in s, "
         "comma-separated."),
     s_jam: float | None = typer.Option(None, "--s-jam", help="Exclude slopes below this."),
+    flux_method: str = typer.Option(
+        "paper", "--flux-method", help="'paper': Eq. 1, integral of |dh|; 'net': |integral "
+        "of dh| (unbiased by height noise on slow runs)."),
     chunks: int | None = typer.Option(
         None, "--chunks", help="Runs per dask chunk (lazy, bounded memory)."),
     progress: bool = typer.Option(False, "--progress", help="Show a progress bar."),
@@ -175,7 +179,8 @@ def analyze(
 
         with dask_context(workers, scheduler):
             ds = _open(files, chunks)
-            result = ndt_xr.analyze(ds, point_list, window, bin_spec, s_jam=s_jam)
+            result = ndt_xr.analyze(ds, point_list, window, bin_spec, s_jam=s_jam,
+                                flux_method=flux_method)
             result = _compute(result, progress)
         empty = result["run"].values[np.asarray(result["n_samples"].values) == 0]
         if empty.size:

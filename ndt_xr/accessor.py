@@ -24,21 +24,23 @@ class NDTAccessor:
     def __init__(self, ds: xr.Dataset) -> None:
         self._ds = ds
 
-    def flux(self, points=None, bins=None) -> xr.DataArray:
+    def flux(self, points=None, bins=None, **kw) -> xr.DataArray:
         """Flux q (run, bin, point) [mm²/s]; see :func:`ndt_xr.analysis.flux`."""
-        return analysis.flux(self._ds, points, bins)
+        return analysis.flux(self._ds, points, bins, **kw)
 
     def slope(self, points=None, window=analysis.DEFAULT_WINDOW, bins=None) -> xr.Dataset:
         """Slope and height at the points; see :func:`ndt_xr.analysis.slope`."""
         return analysis.slope(self._ds, points, window, bins)
 
-    def velocity(self, points=None, window=analysis.DEFAULT_WINDOW, bins=None) -> xr.DataArray:
+    def velocity(self, points=None, window=analysis.DEFAULT_WINDOW, bins=None,
+                 **kw) -> xr.DataArray:
         """Velocity q/h [mm/s]; see :func:`ndt_xr.analysis.velocity`."""
-        return analysis.velocity(self._ds, points, window, bins)
+        return analysis.velocity(self._ds, points, window, bins, **kw)
 
-    def kinematics(self, points=None, window=analysis.DEFAULT_WINDOW, bins=None) -> xr.Dataset:
+    def kinematics(self, points=None, window=analysis.DEFAULT_WINDOW, bins=None,
+                   **kw) -> xr.Dataset:
         """q, slope, height, velocity; see :func:`ndt_xr.analysis.kinematics`."""
-        return analysis.kinematics(self._ds, points, window, bins)
+        return analysis.kinematics(self._ds, points, window, bins, **kw)
 
     def fit_c(self, points=None, window=analysis.DEFAULT_WINDOW, bins=None, **kw) -> xr.Dataset:
         """Per-run c; see :func:`ndt_xr.analysis.fit_c`."""

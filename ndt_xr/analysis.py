@@ -45,6 +45,7 @@ from .schema import canonical, peak_acceleration, vibration_velocity
 __all__ = [
     "DEFAULT_POINTS",
     "DEFAULT_WINDOW",
+    "FLUX_METHODS",
     "analyze",
     "by_condition",
     "fit_c",
@@ -242,12 +243,14 @@ def _fill_along_r(y: np.ndarray, x: np.ndarray) -> np.ndarray:
 # ----------------------------------------------------------------------- kernels
 
 
-def _flux_kernel(h, r, points, i_s, i_e, dt, weights):
+def _flux_kernel(h, r, points, i_s, i_e, dt, weights, method="paper"):
     """h (..., time, r) → q (..., bin, point) [mm²/s]."""
     h0 = _fill_along_r(h[..., i_s, :], r)
     h1 = _fill_along_r(h[..., i_e, :], r)
-    integrand = np.abs(h1 - h0) * r
-    integral = integrand @ weights.T  # (..., bin, point)
+    if method == "paper":  # Eq. 1: the integral of |Δh|
+        integral = (np.abs(h1 - h0) * r) @ weights.T  # (..., bin, point)
+    else:  # "net": |integral of Δh|, the volume through r' by conservation
+        integral = np.abs(((h1 - h0) * r) @ weights.T)
     return integral / (points * dt[:, None])
 
 
@@ -312,7 +315,11 @@ def _apply(kernel, h: xr.DataArray, n_out: int, nbin: int, npoint: int, kwargs: 
     return outs if n_out > 1 else (outs,)
 
 
-def flux(ds: xr.Dataset, points: Sequence[float] | None = None, bins=None) -> xr.DataArray:
+FLUX_METHODS = ("paper", "net")
+
+
+def flux(ds: xr.Dataset, points: Sequence[float] | None = None, bins=None, *,
+         flux_method: str = "paper") -> xr.DataArray:
     """Return the flux q(run, bin, point) of the paper's Eq. 1 [mm²/s].
 
     Parameters
@@ -324,6 +331,12 @@ def flux(ds: xr.Dataset, points: Sequence[float] | None = None, bins=None) -> xr
         ``(0, max r]`` and not below the first sample.
     bins : None, "log", 1-D edges or (n, 2) [start, end] array, optional
         Time bins [s]; default the paper's logarithmic bins from t = 0.
+    flux_method : {"paper", "net"}
+        ``"paper"``: Eq. 1, ∫₀^{r′} |Δh| r dr.  ``"net"``: |∫₀^{r′} Δh r dr|, the volume
+        that crossed r′ by conservation.  Both agree when Δh keeps one sign on
+        [0, r′] (a pile that lowers everywhere); on noisy profiles of slow runs the
+        |Δh| of Eq. 1 adds the noise (≈ 1.13·σ per sample) and biases q upwards,
+        while the net form averages it out.
 
     Returns
     -------
@@ -336,15 +349,17 @@ def flux(ds: xr.Dataset, points: Sequence[float] | None = None, bins=None) -> xr
     ParameterError
         Points outside r, or bins outside the sampled times.
     """
-    return _flux(canonical(ds), points, bins)
+    return _flux(canonical(ds), points, bins, flux_method)
 
 
-def _flux(c: xr.Dataset, points, bins) -> xr.DataArray:
+def _flux(c: xr.Dataset, points, bins, flux_method: str = "paper") -> xr.DataArray:
+    if flux_method not in FLUX_METHODS:
+        raise ParameterError(f"flux_method: {flux_method!r} is not one of {FLUX_METHODS}")
     r, time, p, i_s, i_e = _prepare(c, points, bins)
     dt = time[i_e] - time[i_s]
     (q,) = _apply(_flux_kernel, c["h"], 1, i_s.size, p.size,
                   {"r": r, "points": p, "i_s": i_s, "i_e": i_e, "dt": dt,
-                   "weights": _flux_weights(r, p)})
+                   "weights": _flux_weights(r, p), "method": flux_method})
     q = q.assign_coords({**_bin_coords(time, i_s, i_e), **_point_coords(p)})
     return _set(q, "q", *_KINEMATICS_ATTRS["q"])
 
@@ -401,32 +416,35 @@ def _run_parameters(c: xr.Dataset) -> xr.Dataset:
 
 
 def kinematics(ds: xr.Dataset, points: Sequence[float] | None = None,
-               window: float = DEFAULT_WINDOW, bins=None) -> xr.Dataset:
+               window: float = DEFAULT_WINDOW, bins=None, *,
+               flux_method: str = "paper") -> xr.Dataset:
     """Return flux, slope, height and velocity in one dataset, plus run parameters.
 
     Variables ``q`` [mm²/s], ``slope`` [1], ``height`` [mm], ``velocity`` = q/h [mm/s]
     with dims (run, bin, point); ``amplitude``, ``frequency``, ``mu``, ``v_vib``,
-    ``gamma`` (and ``material``) per run.  Parameters as in :func:`slope`.
+    ``gamma`` (and ``material``) per run.  Parameters as in :func:`slope` and
+    :func:`flux`.
     """
-    return _kinematics(canonical(ds), points, window, bins)
+    return _kinematics(canonical(ds), points, window, bins, flux_method)
 
 
-def _kinematics(c: xr.Dataset, points, window, bins) -> xr.Dataset:
-    q = _flux(c, points, bins)
+def _kinematics(c: xr.Dataset, points, window, bins, flux_method="paper") -> xr.Dataset:
+    q = _flux(c, points, bins, flux_method)
     sl = _slope(c, points, window, bins)
     v = _set(q / sl["height"], "velocity", *_KINEMATICS_ATTRS["velocity"])
     out = xr.Dataset({"q": q, "slope": sl["slope"], "height": sl["height"], "velocity": v})
     out = out.merge(_run_parameters(c))
-    out.attrs = {"window_mm": float(window),
+    out.attrs = {"window_mm": float(window), "flux_method": flux_method,
                  "bins": "log (0.1*sqrt(2)**n s from t=0)" if bins is None or bins == "log"
                  else "explicit"}
     return out
 
 
 def velocity(ds: xr.Dataset, points: Sequence[float] | None = None,
-             window: float = DEFAULT_WINDOW, bins=None) -> xr.DataArray:
+             window: float = DEFAULT_WINDOW, bins=None, *,
+             flux_method: str = "paper") -> xr.DataArray:
     """Return the depth-averaged velocity q/h (run, bin, point) [mm/s]."""
-    return kinematics(ds, points, window, bins)["velocity"]
+    return kinematics(ds, points, window, bins, flux_method=flux_method)["velocity"]
 
 
 # --------------------------------------------------------------------------- fits
@@ -445,15 +463,16 @@ def _obs_dims(da: xr.DataArray) -> list[str]:
     return [d for d in da.dims if d != "run"]
 
 
-def _as_kinematics(ds: xr.Dataset, points, window, bins) -> xr.Dataset:
+def _as_kinematics(ds: xr.Dataset, points, window, bins, flux_method="paper") -> xr.Dataset:
     if "velocity" in ds.variables and "slope" in ds.variables:
         return ds
-    return kinematics(ds, points, window, bins)
+    return kinematics(ds, points, window, bins, flux_method=flux_method)
 
 
 def fit_c(ds: xr.Dataset, points: Sequence[float] | None = None,
           window: float = DEFAULT_WINDOW, bins=None, *, s_jam: float | None = None,
-          weights: xr.DataArray | None = None, free_mu: bool = False) -> xr.Dataset:
+          weights: xr.DataArray | None = None, free_mu: bool = False,
+          flux_method: str = "paper") -> xr.Dataset:
     """Fit the relaxation efficiency c per run (μ fixed at each run's ``mu``).
 
     The NDT law ``v = c·(v_vib/μ²)·S/(1 − (S/μ)²)`` is linear in c, so
@@ -472,6 +491,8 @@ def fit_c(ds: xr.Dataset, points: Sequence[float] | None = None,
     free_mu : bool, default False
         Also fit μ (nonlinear least squares): adds ``c_free``, ``mu_free`` and
         ``covariance_free``.
+    flux_method : {"paper", "net"}
+        See :func:`flux`.
 
     Returns
     -------
@@ -480,7 +501,7 @@ def fit_c(ds: xr.Dataset, points: Sequence[float] | None = None,
         ``n_excluded_nonfinite``, ``n_excluded_jammed``, and the sums ``sum_wvg``,
         ``sum_wgg``, ``sum_wvv`` used by the pooled per-condition fit.
     """
-    kin = _as_kinematics(ds, points, window, bins)
+    kin = _as_kinematics(ds, points, window, bins, flux_method)
     dims = _obs_dims(kin["velocity"])
     inputs = [kin["velocity"], kin["slope"], kin["mu"], kin["v_vib"]]
     core = [dims, dims, [], []]
@@ -633,7 +654,7 @@ def _fit_free_mu(kin, c0, w, used, dims) -> xr.Dataset:
 
 def by_condition(ds: xr.Dataset, points: Sequence[float] | None = None,
                  window: float = DEFAULT_WINDOW, bins=None, *,
-                 s_jam: float | None = None) -> xr.Dataset:
+                 s_jam: float | None = None, flux_method: str = "paper") -> xr.Dataset:
     """Return the per-condition summary of c (see :func:`ndt_xr.conditions.conditions`).
 
     ``ds`` is a profiles dataset, a kinematics dataset or a :func:`fit_c` result merged
@@ -643,13 +664,13 @@ def by_condition(ds: xr.Dataset, points: Sequence[float] | None = None,
 
     if "sum_wvg" in ds.variables and "c" in ds.variables:
         return conditions(ds)
-    kin = _as_kinematics(ds, points, window, bins)
+    kin = _as_kinematics(ds, points, window, bins, flux_method)
     return conditions(kin.merge(fit_c(kin, s_jam=s_jam)))
 
 
 def analyze(ds: xr.Dataset, points: Sequence[float] | None = None,
             window: float = DEFAULT_WINDOW, bins=None, *, s_jam: float | None = None,
-            free_mu: bool = False) -> xr.Dataset:
+            free_mu: bool = False, flux_method: str = "paper") -> xr.Dataset:
     """Return the whole analysis of a profiles dataset as one Dataset.
 
     Contents: the kinematics (``q``, ``slope``, ``height``, ``velocity``; dims
@@ -661,7 +682,7 @@ def analyze(ds: xr.Dataset, points: Sequence[float] | None = None,
     from .conditions import conditions, overall
 
     c = canonical(ds)
-    kin = _kinematics(c, points, window, bins)
+    kin = _kinematics(c, points, window, bins, flux_method)
     fit = fit_c(kin, s_jam=s_jam, free_mu=free_mu)
     out = kin.merge(fit)
     out["n_samples"] = _set(c["h"].count(("time", "r")), "n_samples", "1",

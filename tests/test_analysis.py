@@ -235,3 +235,19 @@ def test_fit_c_weights():
     only = an.fit_c(kin, weights=w)
     first = an.fit_c(kin.isel(bin=[0]))
     np.testing.assert_allclose(only.c.values, first.c.values, rtol=1e-12)
+
+
+def test_net_flux_equals_eq1_when_the_pile_lowers_and_resists_noise():
+    r = np.linspace(0, 40, 81)
+    t = np.linspace(0, 3, 151)
+    h = 1 + 10 * np.exp(-t)[None, :, None] * (1 - (r / 40) ** 1.6)[None, None, :]
+    ds = _profiles(np.repeat(h, 40, axis=0), r, t)
+    xr.testing.assert_allclose(an.flux(ds), an.flux(ds, flux_method="net"), rtol=1e-12)
+    # noise comparable to the change over a bin: |dh| of Eq. 1 adds it up, the net form not
+    noisy = ds.assign(h=ds.h + np.random.default_rng(0).normal(0, 0.3, ds.h.shape))
+    late = {"bin": -1}
+    bias_paper = float((an.flux(noisy) - an.flux(ds)).isel(late).mean())
+    bias_net = float((an.flux(noisy, flux_method="net") - an.flux(ds)).isel(late).mean())
+    assert bias_paper > 0 and abs(bias_net) < 0.3 * bias_paper
+    with pytest.raises(ndt_xr.ParameterError, match="flux_method"):
+        an.flux(ds, flux_method="nope")
