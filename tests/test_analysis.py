@@ -215,7 +215,9 @@ def test_property_linear_profile_with_random_dropouts(slope, offset, seed, dr):
     r = np.arange(0, 40 + 1e-9, dr)
     t = np.linspace(0, 1, 21)
     h = np.broadcast_to(offset + 0 * t[:, None] - slope * r[None, :], (1, t.size, r.size)).copy()
-    h[rng.random(h.shape) < 0.05] = np.nan
+    drop = rng.random(h.shape) < 0.05
+    drop[..., [0, -1]] = False  # beyond the outermost finite sample the fill is constant
+    h[drop] = np.nan
     out = an.slope(_profiles(h, r, t), bins=[0, 0.5, 1.0])
     np.testing.assert_allclose(out.slope.values, slope, rtol=1e-9)
     expected = offset - slope * np.array(an.DEFAULT_POINTS)
