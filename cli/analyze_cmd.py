@@ -76,6 +76,14 @@ def summary_json(result) -> dict:
             "n_excluded_nonfinite": int(result["n_excluded_nonfinite"].values[i]),
             "n_excluded_jammed": int(result["n_excluded_jammed"].values[i]),
         })
+        if "c_free" in result:
+            cov = result["covariance_free"].values[i]
+            runs[-1].update({
+                "c_free": num(result["c_free"].values[i]),
+                "mu_free": num(result["mu_free"].values[i]),
+                "c_free_stderr": num(np.sqrt(cov[0, 0])),
+                "mu_free_stderr": num(np.sqrt(cov[1, 1])),
+            })
     conditions = []
     for k in range(result.sizes["condition"]):
         conditions.append({
@@ -151,6 +159,8 @@ def analyze(
         None, "--bins", help="'log' (default: 0.1*sqrt(2)^n s from t=0) or time edges in s, "
         "comma-separated."),
     s_jam: float | None = typer.Option(None, "--s-jam", help="Exclude slopes below this."),
+    free_mu: bool = typer.Option(
+        False, "--free-mu", help="Also fit mu per run (nonlinear; adds c_free, mu_free)."),
     flux_method: str = typer.Option(
         "paper", "--flux-method", help="'paper': Eq. 1, integral of |dh|; 'net': |integral "
         "of dh| (unbiased by height noise on slow runs)."),
@@ -180,7 +190,7 @@ def analyze(
         with dask_context(workers, scheduler):
             ds = _open(files, chunks)
             result = ndt_xr.analyze(ds, point_list, window, bin_spec, s_jam=s_jam,
-                                flux_method=flux_method)
+                                flux_method=flux_method, free_mu=free_mu)
             result = _compute(result, progress)
         empty = result["run"].values[np.asarray(result["n_samples"].values) == 0]
         if empty.size:

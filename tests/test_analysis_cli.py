@@ -125,3 +125,14 @@ def test_several_files_and_glob(campaign_file, tmp_path):
     res = _run("analyze", str(tmp_path / "p*.nc"), "--json")
     assert res.exit_code == 0, res.output
     assert json.loads(res.stdout)["overall"]["n_runs"] == 4
+
+
+def test_free_mu_and_net_flux(campaign_file):
+    res = _run("analyze", campaign_file, "--json", "--free-mu", "--flux-method", "net")
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    assert doc["analysis"]["flux_method"] == "net"
+    mu = [r["mu_free"] for r in doc["runs"]]
+    np.testing.assert_allclose(mu, [0.45, 0.45, 0.65, 0.65], rtol=0.05)
+    res = _run("analyze", campaign_file, "--flux-method", "bogus")
+    assert res.exit_code == 2 and res.stderr.startswith("error: flux_method")
