@@ -150,7 +150,7 @@ def _resolve_bins(time: np.ndarray, bins) -> tuple[np.ndarray, np.ndarray]:
 def _bin_coords(time: np.ndarray, i_s: np.ndarray, i_e: np.ndarray) -> dict:
     ts, te = time[i_s], time[i_e]
     return {
-        "bin": ("bin", np.arange(ts.size)),
+        "bin": ("bin", np.arange(ts.size), {"long_name": "time bin number"}),
         "bin_start": ("bin", ts, {"units": "s", "long_name": "time bin start t'"}),
         "bin_end": ("bin", te, {"units": "s", "long_name": "time bin end t' + dt"}),
         "bin_centre": ("bin", 0.5 * (ts + te), {"units": "s", "long_name": "time bin centre"}),

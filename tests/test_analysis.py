@@ -169,7 +169,7 @@ def _small_campaign():
 def test_every_output_has_its_own_units_and_long_name():
     out = an.analyze(_small_campaign())
     for name, var in out.variables.items():
-        if name in ("run", "bin", "condition"):
+        if name == "run":
             continue
         assert "long_name" in var.attrs, name
         if var.dtype.kind in "fc" or name.startswith("n_"):
