@@ -352,6 +352,7 @@ def simulate_model(
     delta: float = _law.DEFAULT_DELTA,
     modulation: Callable[[NDArray], NDArray] | None = None,
     progress: Callable[[float], None] | None = None,
+    **numerics,
 ) -> xr.Dataset:
     """Simulate with one rung of the ladder, or the cheapest adequate one (``"auto"``).
 
@@ -368,6 +369,10 @@ def simulate_model(
         :func:`ndt_xr.simulate`'s ``tolerance``).
     s_jam, delta, modulation, progress
         As in :func:`ndt_xr.simulate`.
+    **numerics
+        ``accuracy``, ``method``, ``resolution``, ``rtol``, ``atol``, ``dt``,
+        ``error_estimate`` for an explicitly requested PDE rung (ignored by ``"auto"``,
+        which sets the numerics from the tolerance, and by ``"closed-form"``).
 
     Returns
     -------
@@ -396,7 +401,7 @@ def simulate_model(
                                  "ndt_xr.models.fit_s_jam)")
         out = simulate(like, c, law=model, s_jam=s_jam if model == "ndt-jam" else 0.0,
                        delta=delta, modulation=modulation, progress=progress,
-                       tolerance=tolerance)
+                       tolerance=tolerance, **numerics)
         reason = "requested"
     out.attrs["simulation_model"] = model
     out.attrs["simulation_model_reason"] = reason

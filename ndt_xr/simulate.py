@@ -247,7 +247,9 @@ def simulate(
         from .models import simulate_model
 
         return simulate_model(like, c, model=model, tolerance=tolerance, s_jam=s_jam,
-                              delta=delta, modulation=modulation, progress=progress)
+                              delta=delta, modulation=modulation, progress=progress,
+                              accuracy=accuracy, method=method, resolution=resolution,
+                              rtol=rtol, atol=atol, dt=dt, error_estimate=error_estimate)
     ds = canonical(like)
     if accuracy not in ACCURACY_PRESETS:
         raise ParameterError(
@@ -377,19 +379,25 @@ def _as_dataset(ds: xr.Dataset, h_sim: NDArray, result, c_run: NDArray,
     from . import __version__
 
     keep = [v for v in ("amplitude", "frequency", "mu", "material", "r0", "h0") if v in ds]
-    out = ds[keep].copy().assign_coords(time=ds["time"], r=ds["r"])
-    out["h"] = (("run", "time", "r"), h_sim, dict(ds["h"].attrs))
-    out["c"] = ("run", c_run, {"units": "1", "long_name": "relaxation efficiency c"})
-    out["outflow_volume"] = (("run", "time"), result.outflow, {
-        "units": "mm3", "long_name": "volume that left over the disk edge since the first time",
+    # one constructor call (a single alignment) instead of item-by-item assignment
+    data_vars = {v: ds[v].variable for v in keep}
+    data_vars.update({
+        "h": (("run", "time", "r"), h_sim, dict(ds["h"].attrs)),
+        "c": ("run", c_run, {"units": "1", "long_name": "relaxation efficiency c"}),
+        "outflow_volume": (("run", "time"), result.outflow, {
+            "units": "mm3",
+            "long_name": "volume that left over the disk edge since the first time",
+        }),
+        "volume": (("run", "time"), result.volume, {
+            "units": "mm3", "long_name": "pile volume above the plate (solver grid)",
+        }),
+        "regularised_time": ("run", result.regularised_time, {
+            "units": "s",
+            "long_name": "time during which some slope exceeded (1 - delta) mu (regularised law)",
+        }),
     })
-    out["volume"] = (("run", "time"), result.volume, {
-        "units": "mm3", "long_name": "pile volume above the plate (solver grid)",
-    })
-    out["regularised_time"] = ("run", result.regularised_time, {
-        "units": "s",
-        "long_name": "time during which some slope exceeded (1 - delta) mu (regularised law)",
-    })
+    coords = {k: ds[k].variable for k in ("run", "time", "r")}
+    out = xr.Dataset(data_vars, coords=coords)
     stats = result.stats
     out.attrs = {
         "title": "NDT relaxation simulated by ndt-xr",
