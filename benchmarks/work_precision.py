@@ -18,6 +18,8 @@ Run on demand (not part of the test suite)::
 from __future__ import annotations
 
 import argparse
+import json
+import re
 import sys
 from pathlib import Path
 
@@ -194,6 +196,12 @@ def markdown(rows: list[dict], machine: str) -> str:
                      f"1e-5 s; refuses steep scenes) | {paper['error']:.1e} mm, "
                      f"{paper['wall']:.1f} s |")
     lines += guide
+    bounds = []
+    for r in rows:
+        m = re.search(r"stability bound ([0-9.e+-]+) s", r["note"])
+        if m:
+            bounds.append(f"{m.group(1)} s at {r['scene'].split('(')[1].rstrip(')')}")
+    refusals = ", ".join(bounds) or "none refused"
     lines += ["", "Cheapest setting measured within a target error, per scene:", "",
               "| target [mm] | " + " | ".join(SCENES) + " |",
               "|---|" + "---|" * len(SCENES)]
@@ -211,9 +219,9 @@ def markdown(rows: list[dict], machine: str) -> str:
         "`resolution` (second order: each halving divides it by ~4) together with `rtol`.",
         "* Loose tolerances make BDF inaccurate and Radau slow on these stiff scenes (Newton "
         "failures); both are offered for cross-checks, not speed.",
-        "* The explicit scheme refuses the steep scenes at the paper's dt = 1e-5 s (its "
-        "stability bound falls to ~5e-6 s near μ) instead of returning garbage; at 0.99μ it "
-        "needs dt ≤ 4e-6 s (row 'explicit') and is then hundreds of times slower.",
+        "* The explicit scheme refuses the steep scenes at the paper's dt = 1e-5 s instead "
+        f"of returning garbage (stability bound at t = 0: {refusals}); at 0.99μ it runs with "
+        "dt = 4e-6 s (row 'explicit') and is then hundreds of times slower.",
         "* `error_estimate=True` (preset rows; their wall time includes it) costs ~2–4× one "
         "solve and bounded the true error in every row here (column estimate / error ≥ 1).",
     ]
@@ -240,10 +248,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer settings, no Euler")
     parser.add_argument("--out", type=Path, default=_common.DOCS)
+    parser.add_argument("--replot", type=Path, default=None,
+                        help="re-write the table and figure from a saved work_precision.json")
     args = parser.parse_args()
-    machine = _common.machine()
-    rows = run(args.quick)
+    if args.replot:
+        saved = json.loads(args.replot.read_text())
+        machine, rows = saved["machine"], saved["rows"]
+    else:
+        machine = _common.machine()
+        rows = run(args.quick)
     args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "work_precision.json").write_text(json.dumps(
+        {"machine": machine, "rows": rows}, indent=1, default=float))
     figure(rows, args.out / "work_precision.png")
     (args.out / "work_precision.md").write_text(markdown(rows, machine))
     print(f"wrote {args.out / 'work_precision.md'} and {args.out / 'work_precision.png'}")
