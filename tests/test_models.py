@@ -101,3 +101,25 @@ def test_fit_s_jam_recovers_the_jamming_slope():
     fitted = ndt_xr.fit_s_jam(measured, C)
     np.testing.assert_allclose(fitted.values, truth, rtol=0.02)
     assert fitted.attrs["rms_residual_mm"] < 1e-2
+
+
+def test_cli_model_and_tolerance_options(tmp_path):
+    from typer.testing import CliRunner
+
+    from ndt_xr_cli.main import app
+
+    runner = CliRunner()
+    out = tmp_path / "bump.nc"
+    scene = ["--h0", "5mm", "--height", "5.05mm", "--t-end", "2s"]
+    result = runner.invoke(app, ["simulate", *scene, "--model", "auto", "--tolerance", "1e-3mm",
+                                 "--out", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "model: closed-form" in result.output
+    assert ndt_xr.open_profiles(out).attrs["simulation_model"] == "closed-form"
+    # outside the paper's validated range: a warning, still a result
+    out2 = tmp_path / "slow.nc"
+    result = runner.invoke(app, ["simulate", "--amplitude", "1um", "--t-end", "1s",
+                                 "--tolerance", "1e-2mm", "--out", str(out2)])
+    assert result.exit_code == 0, result.output
+    assert "warning: run 0: v_vib" in result.output
+    assert "error estimate" in result.output
