@@ -217,8 +217,9 @@ def markdown(rows: list[dict], machine: str) -> str:
         "* The Rosenbrock integrator (the default) with the presets is the cheapest route to "
         "~1e-3–1e-4 mm; for tighter targets the error is mostly spatial: refine "
         "`resolution` (second order: each halving divides it by ~4) together with `rtol`.",
-        "* Loose tolerances make BDF inaccurate and Radau slow on these stiff scenes (Newton "
-        "failures); both are offered for cross-checks, not speed.",
+        "* At rtol = 1e-3 BDF is several times less accurate than its tolerance suggests and "
+        "Radau becomes slow on the over-steep scene (Newton failures); both are offered for "
+        "cross-checks, not speed.",
         "* The explicit scheme refuses the steep scenes at the paper's dt = 1e-5 s instead "
         f"of returning garbage (stability bound at t = 0: {refusals}); at 0.99μ it runs with "
         "dt = 4e-6 s (row 'explicit') and is then hundreds of times slower.",
