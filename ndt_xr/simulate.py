@@ -64,6 +64,14 @@ TOLERANCE_LADDER: tuple[AccuracySetting, ...] = tuple(
 #: with a margin of 4/3 (checked on the work–precision scenes, docs/accuracy.md).
 ERROR_SAFETY = 2.0
 
+#: Safety factor where the layer vanishes (a degenerate front: some initial height below
+#: ``DEGENERATE_FRACTION`` of the run's peak).  There the scheme converges at about first
+#: order in space only, so the companion's error is half the primary's and the factor 2 is
+#: no margin at all; 4 covers orders down to ~0.4 (measured: order ~1 on a pile thinning
+#: to nothing, docs/accuracy.md).
+ERROR_SAFETY_DEGENERATE = 4.0
+DEGENERATE_FRACTION = 1e-3
+
 #: The paper's explicit scheme: dr = 0.5 mm, dt = 1e-5 s (Tsuji et al. 2018, Fig. 4 caption).
 PAPER_RESOLUTION_MM = 0.5
 PAPER_TIME_STEP_S = 1e-5
@@ -203,7 +211,8 @@ def simulate(
         Also solve a companion at half the node spacing and a tenth of the tolerances
         (``method="rosenbrock"`` when ``method="euler"``) and report
         ``error_estimate(run)`` [mm] = 2 × max over output times after the first and
-        output radii of ``|h − h_companion|``, an upper bound of the numerical error
+        output radii of ``|h − h_companion|`` (4 × for runs whose layer vanishes somewhere,
+        where fronts converge at first order only), an upper bound of the numerical error
         (attribute ``simulation_error_estimate_mm``: the maximum over runs).  Costs
         roughly 2–4 times the primary solve.
     tolerance : float, optional
@@ -317,11 +326,14 @@ def simulate(
                        dt=dt, progress=prog)
         return _from_nodes(result.h, grid.nodes, r_out, r0), result, n, float(np.max(grid.dr))
 
+    low = np.nanmin(np.where(inside[None, :], h_first, np.nan), axis=1)
+    safety = np.where(low <= DEGENERATE_FRACTION * peak, ERROR_SAFETY_DEGENERATE, ERROR_SAFETY)
+
     def estimate(h_a: NDArray, h_b: NDArray) -> NDArray:
         diff = np.abs(h_a[:, 1:] - h_b[:, 1:])
         if diff.shape[1] == 0:
             return np.zeros(h_a.shape[0])
-        return ERROR_SAFETY * np.nanmax(diff.reshape(diff.shape[0], -1), axis=1)
+        return safety * np.nanmax(diff.reshape(diff.shape[0], -1), axis=1)
 
     err = None
     if tolerance is not None:
@@ -366,7 +378,8 @@ def simulate(
         })
         out.attrs["simulation_error_estimate_mm"] = float(np.max(err))
         out.attrs["simulation_error_estimate"] = (
-            f"{ERROR_SAFETY:g} x max|h - h_companion| over output times after the first; "
+            f"{ERROR_SAFETY:g} x max|h - h_companion| over output times after the first "
+            f"({ERROR_SAFETY_DEGENERATE:g} x for runs whose layer vanishes); "
             "companion: half the node spacing, tolerances / 10"
         )
         if tolerance is not None:

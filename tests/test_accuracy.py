@@ -85,3 +85,20 @@ def test_default_preset_meets_the_foundation_target():
     """The default is within 2e-4 mm on the canonical scene (issue 2)."""
     sim = ndt_xr.simulate(_scene(0.9), C)
     assert _error(sim, _converged(0.9)) < 2e-4
+
+
+def test_estimate_bounds_error_on_a_vanishing_layer():
+    """A pile thinning to nothing (h0 = 0): the front converges at ~first order only, and the
+    estimate switches to its larger safety factor to stay a bound."""
+    r = np.linspace(0.0, 40.0, 81)
+    t = np.linspace(0.0, 1.0, 11)
+    h = np.full((1, t.size, r.size), np.nan)
+    h[0, 0] = np.clip(3.0 * (1 - (r / 20.0) ** 2), 0.0, None)
+    like = ndt_xr.make_profiles(h, r, t, amplitude=0.04, frequency=200.0, mu=MU, h0=0.0,
+                                r0=40.0)
+    # reference error (vs dr = 0.03125 mm): 3.5e-5 mm, covered by the margin below
+    ref = ndt_xr.simulate(like, C, resolution=0.0625, rtol=1e-8, atol=1e-10)
+    for accuracy in ("fast", "default"):
+        sim = ndt_xr.simulate(like, C, accuracy=accuracy, error_estimate=True)
+        assert _error(sim, ref) + 1e-4 <= sim.attrs["simulation_error_estimate_mm"]
+        assert "4 x" in sim.attrs["simulation_error_estimate"]
