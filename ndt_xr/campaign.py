@@ -347,9 +347,10 @@ def _open_campaign(paths: list[Path], chunks) -> xr.Dataset:
     r_ref = ref["r"]
 
     def preprocess(ds: xr.Dataset) -> xr.Dataset:
-        # units per file → canonical; coordinates equal to the first file's (checked
-        # above to 1e-9), so join="exact" holds even after unit conversion.
-        ds = canonical(ds)
+        # units per file → internal (lazy, no value checks: each file passed them above);
+        # coordinates equal to the first file's (checked to 1e-9), so join="exact" holds
+        # even after unit conversion.
+        ds = _to_internal_units(ds)
         ds = ds.assign_coords(time=("time", time_ref, ds["time"].attrs),
                               r=("r", r_ref, ds["r"].attrs))
         for name in broadcast:
@@ -380,16 +381,41 @@ def _open_campaign(paths: list[Path], chunks) -> xr.Dataset:
     closer = ds._close  # canonical() and assign() return datasets without it
     try:
         _check_labels(np.asarray(ds["run"].values), summaries)
+        small = [name for name, var in ds.data_vars.items()
+                 if "time" not in var.dims and "r" not in var.dims]
+        if small:  # per-run parameters into memory, in one pass over the files
+            import dask
+
+            loaded = dask.compute(*[ds[name].variable for name in small])
+            ds = ds.assign(dict(zip(small, loaded, strict=True)))
         ds = canonical(ds)
     except Exception:
         closer()
         raise
-    small = [name for name, var in ds.variables.items()
-             if "time" not in var.dims and "r" not in var.dims]
-    ds = ds.assign({name: ds[name].load() for name in small if name in ds.data_vars})
     ds.attrs["campaign_files"] = len(paths)
     ds.set_close(closer)
     return ds
+
+
+def _to_internal_units(ds: xr.Dataset) -> xr.Dataset:
+    """Convert the schema variables of one (validated) file to mm, s, Hz, lazily."""
+    from .schema import SCHEMA
+    from .units import INTERNAL_UNITS, conversion_factor
+
+    out = ds.copy()
+    for field in SCHEMA.values():
+        if field.physical_type is None or field.name not in out.data_vars:
+            continue
+        var = out[field.name]
+        unit = var.attrs.get("units", var.encoding.get("units"))
+        factor = 1.0 if unit is None else conversion_factor(str(unit), field.physical_type,
+                                                             field.name)
+        if factor != 1.0:
+            attrs = {**var.attrs, "units": INTERNAL_UNITS[field.physical_type]}
+            out[field.name] = (var.astype(float) * factor).assign_attrs(attrs)
+    if "h" in out.data_vars:
+        out["h"] = out["h"].transpose("run", "time", "r")
+    return out
 
 
 def run_chunks(ds: xr.Dataset) -> tuple[int, ...]:
