@@ -29,7 +29,6 @@ no height at all, and the per-condition grouping (which needs the labels) costs 
 from __future__ import annotations
 
 import contextlib
-import gc
 import glob as _glob
 import itertools
 import math
@@ -45,7 +44,7 @@ import numpy as np
 import xarray as xr
 
 from .errors import CoordinateMismatchError, ParameterError, ProfileIOError, ProfileSchemaError
-from .io import ENGINE, _encoding
+from .io import ENGINE, _encoding, no_gc_during_opens
 from .schema import canonical
 
 __all__ = [
@@ -310,28 +309,8 @@ def open_campaign(
     >>> ds.ndt.analyze().c.compute()                        # doctest: +SKIP
     """
     paths = resolve_paths(paths_or_glob)
-    with _no_gc_during_opens():
+    with no_gc_during_opens():
         return _open_campaign(paths, chunks)
-
-
-@contextlib.contextmanager
-def _no_gc_during_opens() -> Iterator[None]:
-    """Collect garbage first, then keep the cyclic collector off while files open.
-
-    Datasets dropped by the user are often freed by the cyclic garbage collector; their
-    file managers then close netCDF files from a finaliser.  A collection that fires
-    inside an HDF5 call (opening another file) crashed the interpreter (segmentation
-    fault, netCDF4 1.7.5, HDF5 1.14): so finalisers run here, before any open, and not
-    during one.
-    """
-    enabled = gc.isenabled()
-    gc.collect()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if enabled:
-            gc.enable()
 
 
 def _open_campaign(paths: list[Path], chunks) -> xr.Dataset:

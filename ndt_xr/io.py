@@ -9,8 +9,10 @@ failed write never leaves a half-written or modified file behind.
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -19,9 +21,29 @@ import xarray as xr
 from .errors import ProfileIOError
 from .schema import SCHEMA, canonical
 
-__all__ = ["atomic_to_netcdf", "open_profiles", "save_profiles"]
+__all__ = ["atomic_to_netcdf", "no_gc_during_opens", "open_profiles", "save_profiles"]
 
 ENGINE = "netcdf4"
+
+
+@contextlib.contextmanager
+def no_gc_during_opens() -> Iterator[None]:
+    """Collect garbage first, then keep the cyclic collector off while files open.
+
+    Datasets dropped by the user are often freed by the cyclic garbage collector; their
+    file managers then close netCDF files from a finaliser.  A collection that fires
+    inside an HDF5 call (opening another file) crashed the interpreter (segmentation
+    fault, netCDF4 1.7.5, HDF5 1.14): so finalisers run here, before any open, and not
+    during one.
+    """
+    enabled = gc.isenabled()
+    gc.collect()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 def _open_netcdf(path: str | os.PathLike, chunks=None) -> xr.Dataset:
@@ -31,9 +53,11 @@ def _open_netcdf(path: str | os.PathLike, chunks=None) -> xr.Dataset:
     if path.is_dir():
         raise ProfileIOError(f"{path}: is a folder, not a netCDF file; give a .nc file")
     try:
-        return xr.open_dataset(
-            path, engine=ENGINE, chunks=chunks, decode_times=False, decode_timedelta=False
-        )
+        with no_gc_during_opens():
+            return xr.open_dataset(
+                path, engine=ENGINE, chunks=chunks, decode_times=False,
+                decode_timedelta=False,
+            )
     except (OSError, ValueError, RuntimeError, KeyError) as exc:
         raise ProfileIOError(
             f"{path}: not a readable netCDF file ({type(exc).__name__}); "
@@ -71,10 +95,12 @@ def open_profiles(path: str | os.PathLike, chunks=None) -> xr.Dataset:
         chunks = {**chunks, "time": -1, "r": -1}
     ds = _open_netcdf(path, chunks=chunks)
     try:
-        return canonical(ds)
+        out = canonical(ds)
     except Exception:
         ds.close()
         raise
+    out.set_close(ds._close)  # canonical() builds a new dataset: keep the file's closer
+    return out
 
 
 def _encoding(ds: xr.Dataset) -> dict:

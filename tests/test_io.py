@@ -130,3 +130,24 @@ def test_written_files_have_ordinary_permissions(tmp_path, profiles):
     finally:
         os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o644
+
+
+def test_close_releases_the_file(tmp_path, profiles):
+    path = ndt_xr.save_profiles(profiles, tmp_path / "p.nc")
+    from xarray.backends.file_manager import FILE_CACHE
+
+    def handles() -> int:
+        return sum(str(path) in str(key) for key in list(FILE_CACHE.keys()))
+
+    ds = ndt_xr.open_profiles(path)
+    assert handles() == 1
+    ds.close()
+    assert handles() == 0
+
+
+def test_many_opens_without_closing_do_not_crash(tmp_path, profiles):
+    path = ndt_xr.save_profiles(profiles, tmp_path / "p.nc")
+    for _ in range(30):
+        ds = ndt_xr.open_profiles(path, chunks={"run": 1})
+        float(ds.h.sum())
+    np.testing.assert_allclose(float(ds.h.sum()), float(profiles.h.sum()))
