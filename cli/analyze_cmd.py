@@ -26,21 +26,15 @@ def _open(files: list[Path], chunks: int | None):
 
     if len(files) == 1 and not any(ch in str(files[0]) for ch in "*?["):
         return ndt_xr.open_profiles(files[0], chunks=chunks)
-    try:
-        from ndt_xr.campaign import open_campaign
-    except ImportError:
-        raise fail("several files need ndt_xr.open_campaign, which this installation "
-                   "lacks; analyze one file at a time") from None
     paths = [str(f) for f in files]
-    return open_campaign(paths[0] if len(paths) == 1 else paths, chunks=chunks or "auto")
+    return ndt_xr.open_campaign(paths[0] if len(paths) == 1 else paths,
+                                chunks=chunks or "auto")
 
 
 def _compute(result, progress: bool):
     """Compute a lazy result on the active scheduler, optionally with progress on stderr."""
-    try:
-        from ndt_xr.campaign import compute
-    except ImportError:  # pragma: no cover - campaign module absent
-        return result.compute()
+    from ndt_xr.campaign import compute
+
     return compute(result, progress=progress)
 
 

@@ -63,10 +63,12 @@ class NDTAccessor:
         return save_profiles(self._ds, path, overwrite=overwrite)
 
     def simulate(self, c, **kw) -> xr.Dataset:
-        """Simulate from this dataset's first slice; see :func:`ndt_xr.simulate`."""
+        """Simulate from this dataset's first slice: :func:`ndt_xr.simulate`, or
+        :func:`ndt_xr.campaign.simulate_like` (lazy, chunk by chunk) on dask input."""
+        from .campaign import simulate_like
         from .simulate import simulate
 
-        return simulate(self._ds, c, **kw)
+        return (simulate_like if self._ds["h"].chunks else simulate)(self._ds, c, **kw)
 
     def compare(self, other: xr.Dataset) -> xr.Dataset:
         """Height misfit against ``other``; see :func:`ndt_xr.compare.compare`."""

@@ -73,3 +73,12 @@ def test_lazy_file_roundtrip(tmp_path):
     assert dask.is_dask_collection(out.c.data)
     np.testing.assert_allclose(out.c.values, ds.ndt.fit_c().c.values, rtol=1e-12)
     lazy.close()
+
+
+def test_simulate_on_chunked_input_is_lazy_and_matches_eager():
+    like = ndt_xr.paper_pile(amplitude=[0.03, 0.04, 0.05, 0.06], t_end=0.5)
+    lazy = like.chunk({"run": 2}).ndt.simulate(0.068)
+    assert dask.is_dask_collection(lazy.h.data) and lazy.h.chunks[0] == (2, 2)
+    eager = like.ndt.simulate(0.068)
+    # chunks share adaptive steps within a chunk only: equal within the solver tolerance
+    np.testing.assert_allclose(lazy.h.compute().values, eager.h.values, atol=1e-4)
