@@ -122,11 +122,13 @@ def _table(result) -> str:
         v = float(v)
         return format(v, spec) if np.isfinite(v) else "nan"
 
-    lines = [f"{'cond':>4}  {'material':<16} {'A [mm]':>9} {'f [Hz]':>8} {'Gamma':>6} "
+    names = [str(m) for m in result["condition_material"].values]
+    width = max([8, *map(len, names)])
+    lines = [f"{'cond':>4}  {'material':<{width}} {'A [mm]':>9} {'f [Hz]':>8} {'Gamma':>6} "
              f"{'v_vib [mm/s]':>12} {'c':>8} {'± sd':>8} {'n':>3}"]
     for k in range(result.sizes["condition"]):
         lines.append(
-            f"{k:>4}  {str(result['condition_material'].values[k])[:16]:<16} "
+            f"{k:>4}  {names[k]:<{width}} "
             f"{fmt(result['condition_amplitude'].values[k], '.4g'):>9} "
             f"{fmt(result['condition_frequency'].values[k], '.4g'):>8} "
             f"{fmt(result['condition_gamma'].values[k], '.3g'):>6} "
