@@ -151,9 +151,17 @@ def _read_header(path: Path) -> tuple[xr.Dataset, Any]:
             elif var.dtype is str or np.dtype(var.dtype).kind in "SUO":
                 # labels are checked on the combined dataset: reading variable-length
                 # strings through a second handle of a file that is open elsewhere
-                # crashed netCDF4 1.7.5 (segmentation fault on a later open)
-                data = (np.arange(var.shape[0]) if var.ndim == 1 else
-                        np.zeros(var.shape, dtype=int)).astype(str)
+                # crashed netCDF4 1.7.5 (segmentation fault on a later open).  Character
+                # arrays (how save_profiles stores labels) drop their string-length dim.
+                dims = var.dimensions
+                if np.dtype(var.dtype).kind == "S" and len(dims) >= 1 and dims[-1] not in (
+                        "run", "time", "r"):
+                    dims = dims[:-1]
+                shape = tuple(nc.dimensions[d].size for d in dims)
+                data = (np.arange(shape[0]) if len(shape) == 1 else
+                        np.zeros(shape, dtype=int)).astype(str)
+                variables[name] = xr.Variable(dims, data, attrs)
+                continue
             else:
                 data = var[...]
                 data = np.ma.filled(data, np.nan) if np.ma.isMaskedArray(data) and \

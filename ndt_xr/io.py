@@ -108,10 +108,13 @@ def _encoding(ds: xr.Dataset) -> dict:
     for name in ds.variables:
         var = ds[name]
         enc: dict = {}
-        if name in ds.coords or name in ds.dims:
+        if var.dtype.kind in "US" or var.dtype == object:
+            # labels as fixed-width character arrays, not netCDF-4 variable-length
+            # strings: with vlen strings, a second handle of a file that is open
+            # elsewhere crashed netCDF4 1.7.5 / HDF5 1.14 (segmentation fault)
+            enc = {"dtype": "S1"}
+        elif name in ds.coords or name in ds.dims:
             enc["_FillValue"] = None  # CF: coordinates have no missing values
-        elif var.dtype.kind in "US" or var.dtype == object:
-            enc = {}
         elif name == "h" or (var.ndim >= 2 and "run" in var.dims):
             enc = {"zlib": True, "complevel": 4, "shuffle": True}
             enc["chunksizes"] = tuple(1 if d == "run" else int(ds.sizes[d]) for d in var.dims)

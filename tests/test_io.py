@@ -38,6 +38,8 @@ def test_encodings_on_disk(tmp_path, profiles):
         assert nc["h"].filters()["zlib"] is True
         assert nc["h"].chunking() == [1, 4, 6]
         assert nc["h"].dimensions == ("run", "time", "r")
+        # labels as character arrays, not variable-length strings (netCDF4 crash)
+        assert nc["run"].dtype == "S1" and nc["material"].dtype == "S1"
 
 
 def test_open_converts_units_and_dim_order(tmp_path, profiles):
