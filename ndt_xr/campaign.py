@@ -44,7 +44,7 @@ import numpy as np
 import xarray as xr
 
 from .errors import CoordinateMismatchError, ParameterError, ProfileIOError, ProfileSchemaError
-from .io import ENGINE, _encoding, no_gc_during_opens
+from .io import ENGINE, _encoding, _file_mode, no_gc_during_opens
 from .schema import canonical
 
 __all__ = [
@@ -570,6 +570,7 @@ def write_campaign(
 
         compute(dask.delayed(list)(delayed), progress=progress)
         for tmp, target in zip(tmps, targets, strict=True):
+            os.chmod(tmp, _file_mode(target))  # mkstemp makes 0600 files
             os.replace(tmp, target)
     except BaseException:
         for tmp in tmps:
