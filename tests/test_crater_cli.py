@@ -5,8 +5,9 @@ from __future__ import annotations
 import json
 
 import pytest
-from ndt_xr_cli.main import app
 from typer.testing import CliRunner
+
+from ndt_xr_cli.main import app
 
 runner = CliRunner()
 
