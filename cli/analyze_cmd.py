@@ -38,6 +38,33 @@ def _compute(result, progress: bool):
     return compute(result, progress=progress)
 
 
+FIGURE_KINDS = ("profiles", "flux", "collapse", "c-vs-vvib")
+
+
+def _figure_paths(folder: Path | None, overwrite: bool) -> dict[str, Path]:
+    """Return the figure files to write in ``folder`` (checked before any work)."""
+    if folder is None:
+        return {}
+    if folder.exists() and not folder.is_dir():
+        raise fail(f"--figures: {folder} is a file; give a folder")
+    paths = {kind: folder / f"{kind}.png" for kind in FIGURE_KINDS}
+    existing = [str(p) for p in paths.values() if p.exists()]
+    if existing and not overwrite:
+        raise fail(f"--figures: {existing[0]} exists already; pass --overwrite to replace it")
+    return paths
+
+
+def _write_figures(paths: dict[str, Path], ds, result) -> None:
+    """Draw the paper's figures: profiles from the data, the rest from the analysis."""
+    if not paths:
+        return
+    from ndt_xr import plot
+
+    next(iter(paths.values())).parent.mkdir(parents=True, exist_ok=True)
+    for kind, path in paths.items():
+        plot.save(kind, ds if kind == "profiles" else result, path)
+
+
 def summary_json(result) -> dict:
     """Return the JSON document of an analysis dataset (see the issue's schema)."""
     import numpy as np
@@ -147,7 +174,11 @@ def analyze(
     files: list[Path] = typer.Argument(..., help="Profiles netCDF file(s) (or a glob)."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON document."),
     out: Path | None = typer.Option(None, "--out", help="Write the analysis to this .nc file."),
-    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing --out."),
+    overwrite: bool = typer.Option(False, "--overwrite",
+                                   help="Replace an existing --out or figures."),
+    figures: Path | None = typer.Option(
+        None, "--figures", help="Folder to write the paper's figures into (profiles, flux, "
+        "collapse, c-vs-vvib as PNG)."),
     points: str | None = typer.Option(
         None, "--points", help="Analysis points r' in mm, comma-separated [5,15,25,35]."),
     window: float = typer.Option(10.0, "--window", help="Slope window Δr in mm."),
@@ -176,6 +207,9 @@ def analyze(
         import ndt_xr
         from ndt_xr.io import atomic_to_netcdf
 
+        if out is not None and out.exists() and not overwrite:
+            raise fail(f"{out}: exists already; pass --overwrite to replace it")
+        figure_paths = _figure_paths(figures, overwrite)
         point_list = _floats(points, "--points")
         if bins is None or bins.strip().lower() == "log":
             bin_spec = None
@@ -197,9 +231,12 @@ def analyze(
             enc = {name: {"_FillValue": None} for name in result.coords
                    if result[name].dtype.kind == "f"}
             atomic_to_netcdf(result, out, overwrite=overwrite, encoding=enc)
+        _write_figures(figure_paths, ds, result)
         if json_out:
             emit_json(summary_json(result))
         else:
             typer.echo(_table(result))
             if out is not None:
                 typer.echo(f"analysis written to {out}")
+            if figure_paths:
+                typer.echo(f"figures written to {figures}")

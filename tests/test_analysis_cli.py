@@ -136,3 +136,17 @@ def test_free_mu_and_net_flux(campaign_file):
     np.testing.assert_allclose(mu, [0.45, 0.45, 0.65, 0.65], rtol=0.05)
     res = _run("analyze", campaign_file, "--flux-method", "bogus")
     assert res.exit_code == 2 and res.stderr.startswith("error: flux_method")
+
+
+def test_figures_and_out_are_written_once(campaign_file, tmp_path):
+    figs = tmp_path / "figs"
+    res = _run("analyze", campaign_file, "--figures", figs, "--out", tmp_path / "a.nc")
+    assert res.exit_code == 0, res.output
+    written = sorted(p.name for p in figs.iterdir())
+    assert written == ["c-vs-vvib.png", "collapse.png", "flux.png", "profiles.png"]
+    assert all((figs / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for name in written)
+    again = _run("analyze", campaign_file, "--figures", figs)
+    assert again.exit_code == 2 and "--overwrite" in again.output
+    again = _run("analyze", campaign_file, "--out", tmp_path / "a.nc")
+    assert again.exit_code == 2 and "exists already" in again.output
+    assert _run("analyze", campaign_file, "--figures", figs, "--overwrite").exit_code == 0
