@@ -122,15 +122,19 @@ def _node_count(r_out: NDArray, r0: NDArray, resolution: float) -> int:
     return target
 
 
-def _to_nodes(h_first: NDArray, r: NDArray, nodes: NDArray) -> NDArray:
-    """Interpolate initial profiles (run, r) onto solver nodes (run, n+1) monotonically."""
+def _to_nodes(h_first: NDArray, r: NDArray, nodes: NDArray, inside: NDArray) -> NDArray:
+    """Interpolate initial profiles (run, r) onto solver nodes (run, n+1) monotonically.
+
+    Only each run's samples with ``inside`` (r ≤ its r0) are used; beyond the outermost
+    samples the profile is continued as a constant.
+    """
     from scipy.interpolate import PchipInterpolator
 
     out = np.empty(nodes.shape)
     for i in range(h_first.shape[0]):  # once per run at set-up, not in the time loop
-        interp = PchipInterpolator(r, h_first[i], extrapolate=False)
-        values = interp(np.clip(nodes[i], r[0], r[-1]))
-        out[i] = values
+        ri = r[inside[i]]
+        interp = PchipInterpolator(ri, h_first[i, inside[i]], extrapolate=False)
+        out[i] = interp(np.clip(nodes[i], ri[0], ri[-1]))
     return out
 
 
@@ -293,23 +297,25 @@ def simulate(
     v_vib = vibration_velocity(ds).values
     r_out = ds["r"].values
     t_out = ds["time"].values
-    if np.any(r_out[0] > r0):
-        raise ParameterError("r: every radius lies beyond r0; the grid must cover the disk")
+    inside = r_out[None, :] <= r0[:, None] * (1 + 1e-12)  # each run's samples on its disk
+    if np.any(inside.sum(axis=1) < 2):
+        raise ParameterError("r: a run has fewer than two radii within [0, r0]; the output "
+                             "grid must cover the disk")
 
     h_first = ds["h"].isel(time=0).values.astype(float)
-    inside = r_out <= np.max(r0) * (1 + 1e-12)
-    if np.any(np.isnan(h_first[:, inside])):
+    if np.any(np.isnan(h_first) & inside):
         raise ParameterError(
             "h: the first time slice (the initial profile) has NaN samples; fill them "
             "first, e.g. like = ndt_xr.initial_from(measured)"
         )
-    peak = np.nanmax(h_first, axis=1)
+    on_disk = np.where(inside, h_first, np.nan)
+    peak = np.nanmax(on_disk, axis=1)
     if np.any(h0 > peak + 1e-12):
         raise ParameterError(
             f"h0 = {h0.max():g} mm lies above the initial pile (max {peak.min():g} mm); "
             "the outflow layer must be thinner than the pile"
         )
-    if np.any(h_first[:, inside] < 0):
+    if np.any(on_disk < 0):
         raise ParameterError("h: the initial profile has negative heights; heights are ≥ 0")
 
     problem_kw = dict(
@@ -320,13 +326,13 @@ def simulate(
     def run(res: float, rt: float, at: float, meth: str, prog=None):
         n = _node_count(r_out, r0, res)
         grid = Grid(r0=r0.astype(float), n=n)
-        h_nodes0 = _to_nodes(h_first[:, inside], r_out[inside], grid.nodes)
+        h_nodes0 = _to_nodes(h_first, r_out, grid.nodes, inside)
         problem = Problem(grid=grid, **problem_kw)
         result = solve(problem, h_nodes0[:, :-1], t_out, method=meth, rtol=rt, atol=at,
                        dt=dt, progress=prog)
         return _from_nodes(result.h, grid.nodes, r_out, r0), result, n, float(np.max(grid.dr))
 
-    low = np.nanmin(np.where(inside[None, :], h_first, np.nan), axis=1)
+    low = np.nanmin(on_disk, axis=1)
     safety = np.where(low <= DEGENERATE_FRACTION * peak, ERROR_SAFETY_DEGENERATE, ERROR_SAFETY)
 
     def estimate(h_a: NDArray, h_b: NDArray) -> NDArray:

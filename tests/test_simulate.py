@@ -168,3 +168,20 @@ def test_scene_builders():
     np.testing.assert_allclose(-cone.h.isel(run=0, time=0).differentiate("r"), 0.3)
     with pytest.raises(ParameterError):
         ndt_xr.paper_pile(height=11.0, max_slope=0.3)
+
+
+def test_per_run_disk_radius():
+    r = np.linspace(0, 50, 101)
+    h = np.full((2, 3, r.size), np.nan)
+    for i, r0 in enumerate([40.0, 50.0]):
+        h[i, 0] = np.where(r <= r0, 1 + 0.3 * (r0 - r), np.nan)  # no data beyond the disk
+    like = ndt_xr.make_profiles(h, r=r, time=[1.0, 2.0, 3.0], amplitude=0.04, frequency=200,
+                                mu=0.45, r0=[40.0, 50.0], h0=1.0)
+    sim = ndt_xr.simulate(like, 0.068)
+    assert np.isnan(sim.h.isel(run=0).sel(r=45.0)).all()
+    np.testing.assert_allclose(sim.h.isel(run=0).sel(r=40.0), 1.0)
+    np.testing.assert_allclose(sim.h.isel(run=1).sel(r=50.0), 1.0)
+    total = sim.volume + sim.outflow_volume
+    np.testing.assert_allclose(total, total.isel(time=0).broadcast_like(total), rtol=1e-8)
+    alone = ndt_xr.simulate(like.isel(run=[1]), 0.068)
+    np.testing.assert_allclose(alone.h.isel(run=0), sim.h.isel(run=1), atol=2e-4)
