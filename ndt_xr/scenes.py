@@ -101,8 +101,8 @@ def paper_pile(
     >>> float(like.h.isel(run=0, time=0, r=-1))
     1.0
     >>> s = -like.h.isel(run=0, time=0).differentiate("r")
-    >>> round(float(s.max()) / 0.45, 2)   # ≈ 0.9 μ at the edge (one-sided difference)
-    0.89
+    >>> round(float(s.max()) / 0.45, 2)   # 0.9 μ at the edge
+    0.9
     """
     if height is not None and max_slope is not None:
         raise ParameterError("give either height or max_slope, not both")
