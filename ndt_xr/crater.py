@@ -49,6 +49,7 @@ import astropy.units as u
 import numpy as np
 
 from . import law as _law
+from . import units as _units
 from .bodies import BODIES, DEFAULT_BODY, Body, get_body
 from .errors import ParameterError, UnitError
 
@@ -138,16 +139,7 @@ def parse_quantity(text: str, physical_type: str, name: str) -> u.Quantity:
     >>> float(parse_quantity("400cm", "length", "impactor").to_value("m"))
     4.0
     """
-    example = _TYPES[physical_type][1]
-    try:
-        q = u.Quantity(str(text).strip())
-    except (TypeError, ValueError) as exc:
-        raise UnitError(
-            f"{name}: {text!r} is not a quantity; give a number with a {physical_type} "
-            f"unit, e.g. {example!r}"
-        ) from exc
-    if q.unit == u.dimensionless_unscaled and physical_type != "dimensionless":
-        raise UnitError(f"{name}: {text!r} has no unit; give a {physical_type}, e.g. {example!r}")
+    q = _units.parse_quantity(text, physical_type, name, _TYPES[physical_type][1])
     return _check(q, physical_type, name)
 
 

@@ -16,6 +16,7 @@ __all__ = [
     "INTERNAL_UNITS",
     "STANDARD_GRAVITY_MM_S2",
     "conversion_factor",
+    "parse_quantity",
     "to_internal",
 ]
 
@@ -104,15 +105,7 @@ def to_internal(value, physical_type: str, name: str = "value") -> float:
         return float(value)
     import astropy.units as u
 
-    try:
-        quantity = u.Quantity(value)
-    except (ValueError, TypeError) as exc:
-        raise UnitError(
-            f"{name}: {value!r} is not a quantity; give a number with a {physical_type} "
-            f"unit, e.g. '1 {target}'"
-        ) from exc
-    if quantity.unit == u.dimensionless_unscaled and physical_type != "dimensionless":
-        raise UnitError(f"{name}: {value!r} has no unit; give a {physical_type}, e.g. '1 {target}'")
+    quantity = parse_quantity(value, physical_type, name, example=f"1 {target}")
     try:
         return float(quantity.to_value(u.Unit(target)))
     except u.UnitConversionError as exc:
@@ -120,3 +113,44 @@ def to_internal(value, physical_type: str, name: str = "value") -> float:
             f"{name}: {value!r} is not a {physical_type}; give a {physical_type}, "
             f"e.g. '1 {target}'"
         ) from exc
+
+
+def parse_quantity(value, physical_type: str, name: str, example: str):
+    """Parse ``value`` (text such as ``"4 m"``, or a Quantity) into an astropy Quantity.
+
+    Only parsing is checked here: the text must be a quantity and carry a unit unless
+    ``physical_type`` is ``"dimensionless"``.  Callers check the physical type.
+
+    Parameters
+    ----------
+    value : str or astropy.units.Quantity
+    physical_type : str
+        The expected kind, for the messages (``"length"``, ``"speed"``, ...).
+    name : str
+        Option or argument name for the messages.
+    example : str
+        An example of a good value, e.g. ``"4 m"``.
+
+    Raises
+    ------
+    UnitError
+        The value is not a quantity, or has no unit where one is needed.
+
+    Examples
+    --------
+    >>> parse_quantity("400cm", "length", "impactor", "4 m")
+    <Quantity 400. cm>
+    """
+    import astropy.units as u
+
+    text = value.strip() if isinstance(value, str) else value
+    try:
+        quantity = u.Quantity(text)
+    except (ValueError, TypeError) as exc:
+        raise UnitError(
+            f"{name}: {value!r} is not a quantity; give a number with a {physical_type} "
+            f"unit, e.g. {example!r}"
+        ) from exc
+    if quantity.unit == u.dimensionless_unscaled and physical_type != "dimensionless":
+        raise UnitError(f"{name}: {value!r} has no unit; give a {physical_type}, e.g. {example!r}")
+    return quantity
