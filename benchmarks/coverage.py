@@ -44,7 +44,8 @@ C_VALUES = (0.05, 0.09)  # around the paper's 0.068 ± 0.014
 MU = 0.45  # alumina, Table 1 of Tsuji et al. (2018)
 SEED = 20181128
 BATCH = 100  # replicates per analyze call (memory of the dense solves)
-#: Parametric-bootstrap replicates of the opt-in bias-aware q/h interval (qh_bootstrap).
+#: Parametric-bootstrap replicates of the default q/h interval (the library's default,
+#: ``ndt_xr.analysis.qhbias.DEFAULT_REPLICATES``; restated here for the text).
 QH_BOOTSTRAP = 20
 #: Interleaved timing rounds of the campaign (best of), on a machine shared with others.
 TIMING_ROUNDS = 9
@@ -88,7 +89,7 @@ def fit_cell(ref, sigma: float, n: int, rng, **options) -> dict:
     cols = {k: [] for k in names}
     for start in range(0, n_fit, BATCH):
         ds = replicates(ref, sigma, min(BATCH, n_fit - start), rng)
-        res = ndt_xr.analyze(ds, method="simulation", qh_bootstrap=QH_BOOTSTRAP, **options)
+        res = ndt_xr.analyze(ds, method="simulation", **options)  # default q/h interval
         for key, name in names.items():
             cols[key].append(np.asarray(res[name].values, dtype=float))
     v = {k: np.concatenate(x) for k, x in cols.items()}
@@ -127,14 +128,15 @@ def campaign_timing(path: Path) -> dict:
     import ndt_xr
 
     ds = ndt_xr.open_profiles(path).load()
-    ndt_xr.analyze(ds.isel(run=[0, 1]), method="simulation", qh_bootstrap=2)  # warm-up
+    ndt_xr.analyze(ds.isel(run=[0, 1]), method="simulation")  # warm-up
     times = _best({"qh_s": lambda: ndt_xr.analyze(ds),
                    "sim_s": lambda: ndt_xr.analyze(ds, method="simulation")}, TIMING_ROUNDS)
-    times.update(_best({
-        "qh_boot_s": lambda: ndt_xr.analyze(ds, qh_bootstrap=QH_BOOTSTRAP),
-        "sim_boot_s": lambda: ndt_xr.analyze(ds, method="simulation",
-                                             qh_bootstrap=QH_BOOTSTRAP)}, 3))
-    sim = ndt_xr.analyze(ds, method="simulation", qh_bootstrap=QH_BOOTSTRAP)
+    times.update(_best({  # without the q/h bootstrap: the jackknife interval alone
+        "qh_lean_s": lambda: ndt_xr.analyze(ds, qh_bootstrap=0),
+        "sim_lean_s": lambda: ndt_xr.analyze(ds, method="simulation", qh_bootstrap=0)},
+        TIMING_ROUNDS))
+    assert QH_BOOTSTRAP == int(ndt_xr.analyze(ds.isel(run=[0]))["n_bootstrap"][0])
+    sim = ndt_xr.analyze(ds, method="simulation")
     ct = ds["c_true"].values
     half_sim = sim["c_ci_high"].values - sim["c"].values
     jk = (sim["c_qh_ci_high_jackknife"].values - sim["c_qh_ci_low_jackknife"].values) / 2
@@ -148,7 +150,7 @@ def campaign_timing(path: Path) -> dict:
                                   ("qh", "c_qh_ci_low_jackknife", "c_qh_ci_high_jackknife"),
                                   ("qhb", "c_qh_ci_low", "c_qh_ci_high"))}
     return {"runs": int(ds.sizes["run"]), **times, "ratio": times["sim_s"] / times["qh_s"],
-            "ratio_boot": times["sim_boot_s"] / times["qh_boot_s"],
+            "ratio_lean": times["sim_lean_s"] / times["qh_lean_s"],
             "runs_agreeing": float(np.mean(agree)),
             "runs_agreeing_boot": float(np.mean(agree_boot)),
             "sim_truth_in_interval": within["sim"], "qh_truth_in_interval": within["qh"],
@@ -165,9 +167,10 @@ def figure(rows: list[dict], path: Path) -> None:
     labels = [f"σ={r['sigma_mm']:g} v={r['v_vib_mm_s']:.0f} c={r['c_true']:g}" for r in rows]
     x = np.arange(len(rows))
     for tag, mark, name in (("sim", "o", "simulation fit"), ("qh", "s", "q/h (Eq. 1)"),
-                            ("qhb", "^", "q/h bootstrap (opt-in)")):
+                            ("qhb", "^", "q/h (Eq. 1), default bootstrap interval")):
         axes[0].plot(x, [100 * r[f"{tag}_cover"] for r in rows], mark,
-                     label=name + (", jackknife interval" if tag == "qh" else ""))
+                     label=name + (", jackknife interval (qh_bootstrap=0)"
+                                   if tag == "qh" else ""))
         if tag != "qhb":  # the same point estimate as q/h
             axes[1].plot(x, [r[f"{tag}_bias_pct"] for r in rows], mark, label=name)
     axes[1].plot(x, [r["qhb_bias_estimate_pct"] for r in rows], "^",
@@ -224,24 +227,31 @@ NOTES = """## How the simulation fit works
 
 ## The q/h intervals
 
-The default q/h interval is a delete-one-time-bin jackknife (bins are the blocks: the
-points of a bin share its two edge profiles, neighbouring bins one profile; a Newey–West
-sandwich over the ~8 bins came out 20–50 % too small).  It describes the noise only: the
-q/h method's own bias (on noise-free runs, the σ = 0 rows, from the finite bins and slope
-window; on slow noisy runs, the upward bias of Eq. 1's |Δh|) is not in it, which is where
-its coverage falls short ("q/h jk cover").
+The default q/h interval (`analyze(ds)`, CLI `ndt-xr analyze`; `qh_bootstrap=20`) is
+bias-aware (`ndt_xr/analysis/qhbias.py`): one solve of every run at its q/h c from its
+measured first profile, on its measured radii and times, is the pseudo-truth; σ̂ comes
+from second differences along r of the data minus the pseudo-truth; B = 20 copies with
+white noise σ̂ go through the same q/h pipeline.  The bias estimate b̂ = mean − c
+(`c_bias_estimate`, the "q/h bias est." column) and the spread s give the
+bias-corrected interval c − b̂ ± t(B − 1)·s·√(1 + 1/B), in quadrature with half the q/h
+difference of a default and a fast noise-free pseudo-truth (its numerical bound; on the
+σ = 0 rows it is the whole interval).  The point estimate stays the paper's (the bias
+and rms columns are of the uncorrected c).  Each run's replicate noise is drawn from a
+generator seeded by that run's own first profile, so its interval depends on its data
+only: not on its label, its position, the other runs, the files or the dask chunks
+(tests/test_invariance.py checks this with the other results).  The noise model is
+white noise on the heights; a measurement with correlated noise is not described by it.
 
-The opt-in `analyze(..., qh_bootstrap=B)` (CLI `--qh-bootstrap B`) makes the q/h
-interval bias-aware (`ndt_xr/analysis/qhbias.py`): one batched solve of every run at its
-q/h c from its measured first profile, on its measured radii and times, is the
-pseudo-truth; σ̂ comes from second differences along r of the data minus the
-pseudo-truth; B copies with white noise σ̂ go through the same q/h pipeline.  The bias
-estimate b̂ = mean − c (`c_bias_estimate`, the "q/h bias est." column) and the spread s
-give the bias-corrected interval c − b̂ ± t(B − 1)·s·√(1 + 1/B), in quadrature with
-half the q/h difference of a default and a fast noise-free pseudo-truth (its numerical
-bound; on the σ = 0 rows it is the whole interval).  The point estimate stays the paper's
-(the bias and rms columns are of the uncorrected c).  The jackknife interval is kept as
-`c_ci_low_jackknife` / `c_ci_high_jackknife`.  Its noise model is white noise on the
+`qh_bootstrap=0` (CLI `--qh-bootstrap 0`) gives the delete-one-time-bin jackknife alone
+(bins are the blocks: the points of a bin share its two edge profiles, neighbouring bins
+one profile; a Newey–West sandwich over the ~8 bins came out 20–50 % too small), at about
+a tenth of the cost.  It describes the noise only: the q/h method's own bias (on
+noise-free runs, the σ = 0 rows, from the finite bins and slope window; on slow noisy
+runs, the upward bias of Eq. 1's |Δh|) is not in it, and it overstates the noise of slow
+runs, which is where its coverage misses the target ("jk cover").  With the bootstrap it
+is kept as `c_ci_low_jackknife` / `c_ci_high_jackknife`.  The per-condition interval
+(`c_mean_ci_low`, ...) combines the runs' standard errors with the spread of the repeats
+around the mean of the paper's (uncorrected) c.
 heights; a measurement with correlated noise is not described by it.
 """
 
@@ -256,7 +266,8 @@ def _misses(rows: list[dict], timing: dict) -> list[str]:
             out.append(f"simulation bias {r['sim_bias_pct']:+.3f} % ({cell})")
         if r["sigma_mm"] > 0 and not lo <= r["sim_cover"] <= hi:
             out.append(f"simulation coverage {100 * r['sim_cover']:.1f} % ({cell})")
-        for tag, name in (("qh", "q/h jackknife (default)"), ("qhb", "q/h bootstrap (opt-in)")):
+        for tag, name in (("qh", "q/h jackknife (qh_bootstrap=0)"),
+                          ("qhb", "q/h bootstrap (default)")):
             if r["sigma_mm"] > 0 and not qlo <= r[f"{tag}_cover"] <= qhi:
                 out.append(f"{name} coverage {100 * r[f'{tag}_cover']:.1f} % ({cell})")
             if r["sigma_mm"] == 0 and r[f"{tag}_cover"] < qlo:
@@ -266,7 +277,7 @@ def _misses(rows: list[dict], timing: dict) -> list[str]:
             out.append(f"simulation interval misses the noise-free truth (bias "
                        f"{r['sim_bias_pct']:+.3f} %: the numerical bound is smaller than "
                        f"the numerical error) ({cell})")
-    if timing["ratio"] > TARGETS["time_ratio"]:
+    if timing["ratio"] > TARGETS["time_ratio"]:  # the defaults of both methods
         out.append(f"campaign wall time {timing['ratio']:.1f}× the default analysis "
                    f"(target ≤ {TARGETS['time_ratio']:g}×)")
     return out
@@ -288,17 +299,17 @@ def markdown(rows: list[dict], timing: dict, command: str, replicates_n: int) ->
         "σ added to every sample, the first profile included.  σ = 0 cells are one "
         "deterministic data set (coverage 0 or 100 % by construction).  Intervals: "
         "simulation fit — Student t × √(HAC over time + first-profile noise), in "
-        "quadrature with the numerical bound; q/h jk — the default: jackknife over time "
-        "bins (noise only); q/h boot — opt-in `qh_bootstrap="
-        f"{QH_BOOTSTRAP}`: bias-corrected parametric bootstrap (`ndt_xr/analysis/qhbias.py`), "
-        "its mean bias estimate in the column before.  The q/h point estimate (bias, rms) is "
+        "quadrature with the numerical bound; q/h boot — the default (`qh_bootstrap="
+        f"{QH_BOOTSTRAP}`): bias-corrected parametric bootstrap (`ndt_xr/analysis/qhbias.py`), "
+        "its mean bias estimate in the column before; q/h jk — `qh_bootstrap=0`: jackknife "
+        "over time bins alone (noise only).  The q/h point estimate (bias, rms) is "
         "the paper's, uncorrected, in both.  "
         "✗ marks a missed target "
         f"(simulation |bias| ≤ {TARGETS['sim_bias_pct']} %, coverage {lo:.0%}–{hi:.0%}; "
         f"q/h coverage {qlo:.0%}–{qhi:.0%}).", "",
         "| σ [mm] | v_vib [mm/s] | c | sim bias [%] | sim rms [%] | sim se [%] | sim cover "
-        "| q/h bias [%] | q/h rms [%] | q/h jk se [%] | q/h jk cover | q/h bias est. [%] "
-        "| q/h boot se [%] | q/h boot cover | solves/run |",
+        "| q/h bias [%] | q/h rms [%] | q/h bias est. [%] | q/h boot se [%] "
+        "| q/h boot cover (default) | q/h jk se [%] | q/h jk cover | solves/run |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
@@ -309,30 +320,31 @@ def markdown(rows: list[dict], timing: dict, command: str, replicates_n: int) ->
             f"| {r['sim_bias_pct']:+.3f}{_mark(abs(r['sim_bias_pct']) <= 0.3)} "
             f"| {r['sim_rms_pct']:.3f} | {r['sim_se_pct']:.3f} "
             f"| {100 * r['sim_cover']:.1f} %{_mark(sim_ok)} "
-            f"| {r['qh_bias_pct']:+.2f} | {r['qh_rms_pct']:.2f} | {r['qh_se_pct']:.2f} "
-            f"| {100 * r['qh_cover']:.1f} %{_mark(qlo <= r['qh_cover'] <= qhi or not noisy)} "
+            f"| {r['qh_bias_pct']:+.2f} | {r['qh_rms_pct']:.2f} "
             f"| {r['qhb_bias_estimate_pct']:+.2f} | {r['qhb_se_pct']:.2f} "
             f"| {100 * r['qhb_cover']:.1f} %{_mark(qlo <= r['qhb_cover'] <= qhi or not noisy)} "
+            f"| {r['qh_se_pct']:.2f} "
+            f"| {100 * r['qh_cover']:.1f} %{_mark(qlo <= r['qh_cover'] <= qhi or not noisy)} "
             f"| {r['n_simulations_per_run']:.0f} |")
     lines += [
         "", "![coverage and bias per cell](inference.png)", "",
         "## The bundled campaign", "",
         f"`datasets/campaign.nc` ({timing['runs']} runs), timed in the same run after a "
-        f"warm-up, best of {TIMING_ROUNDS} interleaved rounds: default analysis (q/h) "
-        f"{timing['qh_s']:.3f} s, "
+        f"warm-up, best of {TIMING_ROUNDS} interleaved rounds: default analysis (q/h, "
+        f"bootstrap interval) {timing['qh_s']:.3f} s, "
         f"`method=\"simulation\"` {timing['sim_s']:.3f} s: **{timing['ratio']:.1f}×** "
-        f"(target ≤ {TARGETS['time_ratio']:g}×{_mark(timing['ratio'] <= 5)}).  With the "
-        f"opt-in `qh_bootstrap={QH_BOOTSTRAP}` (best of 3): q/h {timing['qh_boot_s']:.3f} s, "
-        f"simulation {timing['sim_boot_s']:.3f} s ({timing['ratio_boot']:.1f}× the first, "
-        f"{timing['sim_boot_s'] / timing['qh_s']:.1f}× the default analysis).  "
+        f"(target ≤ {TARGETS['time_ratio']:g}×{_mark(timing['ratio'] <= 5)}).  Without the "
+        f"q/h bootstrap (`qh_bootstrap=0`, jackknife only): q/h {timing['qh_lean_s']:.3f} s, "
+        f"simulation {timing['sim_lean_s']:.3f} s ({timing['ratio_lean']:.1f}×).  "
         f"The two methods agree within their combined intervals "
-        f"(|Δc| ≤ √(half_sim² + half_qh²)) on {100 * timing['runs_agreeing']:.0f} % of the "
-        f"runs with the default jackknife q/h interval and on "
-        f"{100 * timing['runs_agreeing_boot']:.0f} % with the bootstrap one (centred on "
-        f"c_qh − bias estimate); the true c lies in the simulation fit's interval for "
-        f"{100 * timing['sim_truth_in_interval']:.0f} %, in the q/h jackknife interval for "
-        f"{100 * timing['qh_truth_in_interval']:.0f} % and in the q/h bootstrap interval for "
-        f"{100 * timing['qhb_truth_in_interval']:.0f} % of the runs.", "",
+        f"(|Δc| ≤ √(half_sim² + half_qh²)) on {100 * timing['runs_agreeing_boot']:.0f} % of "
+        f"the runs with the default q/h interval (centred on c_qh − bias estimate) and on "
+        f"{100 * timing['runs_agreeing']:.0f} % with the jackknife one; the true c lies in "
+        f"the simulation fit's interval for {100 * timing['sim_truth_in_interval']:.0f} %, "
+        f"in the default q/h interval for {100 * timing['qhb_truth_in_interval']:.0f} % and "
+        f"in the jackknife one for {100 * timing['qh_truth_in_interval']:.0f} % of the runs.  "
+        "For two honest 95 % intervals of one c, agreement on about 95 % of the runs is "
+        "what chance allows.", "",
         NOTES.format(ablation=f"{100 * timing['ablation']['sim_cover']:.0f} %",
                      ablation_cell=f"σ = {timing['ablation']['sigma_mm']:g} mm, v_vib = "
                      f"{timing['ablation']['v_vib_mm_s']:.0f} mm/s, c = "

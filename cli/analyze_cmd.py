@@ -83,7 +83,7 @@ INFERENCE_FIELDS = ("c_stderr_robust", "c_ci_low", "c_ci_high", "c_stderr_noise"
                     "c_qh_stderr_robust", "c_qh_ci_low", "c_qh_ci_high",
                     *(f"{c}{k}" for c in ("c", "c_qh") for k in (  # --qh-bootstrap
                         "_bias_estimate", "_ci_low_jackknife", "_ci_high_jackknife",
-                        "_stderr_jackknife")))
+                        "_stderr_jackknife", "_numerical_bootstrap")))
 
 
 def summary_json(result) -> dict:  # size: the whole JSON schema in one place
@@ -272,9 +272,9 @@ def analyze(  # size: the typer options are declared in the signature
     free_h0: bool = typer.Option(
         False, "--free-h0", help="With --method simulation: also fit the edge height h0."),
     qh_bootstrap: int = typer.Option(
-        0, "--qh-bootstrap", metavar="N", help="q/h interval from N >= 2 parametric "
-        "bootstrap replicates, bias included (slower; see docs/inference.md) [default: "
-        "jackknife, noise only]."),
+        20, "--qh-bootstrap", metavar="N", help="Replicates of the q/h interval's "
+        "parametric bootstrap, bias included (see docs/inference.md); 0: the jackknife "
+        "over time bins alone (noise only, ~10x faster)."),
     flux_method: str = typer.Option(
         "paper", "--flux-method", metavar="paper|net", help="'paper': Eq. 1, integral of "
         "|dh|; 'net': |integral of dh| (unbiased by height noise on slow runs)."),

@@ -121,11 +121,12 @@ def test_noisy_runs_keep_the_coarse_numerical_bound():
 
 def test_qh_bootstrap_interval_covers_the_noise_free_truth(slow_exact):
     """Regression (q/h coverage 0 % on noise-free data): the jackknife interval misses
-    the truth by the method's own bias (finite bins and window); the bootstrap interval
-    carries that bias and covers it.  The point estimate is not corrected."""
+    the truth by the method's own bias (finite bins and window); the bootstrap interval,
+    the default since the coverage study, carries that bias and covers it.  The point
+    estimate is not corrected."""
     c_true, ds = slow_exact
-    plain = ndt_xr.analyze(ds)
-    boot = ndt_xr.analyze(ds, qh_bootstrap=5)
+    plain = ndt_xr.analyze(ds, qh_bootstrap=0)
+    boot = ndt_xr.analyze(ds)  # the default: 20 replicates
     assert float(boot["c"][0]) == float(plain["c"][0])
     bias = float(plain["c"][0]) - c_true
     assert bias < 0  # the method reads low on noise-free runs ...
@@ -136,6 +137,7 @@ def test_qh_bootstrap_interval_covers_the_noise_free_truth(slow_exact):
         np.testing.assert_array_equal(boot[name].values, plain[name.replace(
             "_jackknife", "").replace("stderr", "stderr_robust")].values)
     assert "bootstrap" in boot["c_ci_low"].attrs["interval"]
+    assert int(boot["n_bootstrap"][0]) == 20
     assert "jackknife" in plain["c_ci_low"].attrs["interval"]
     for name in ("c_bias_estimate", "sigma_bootstrap", "c_numerical_bootstrap"):
         assert boot[name].attrs["units"] in ("1", "mm")
@@ -209,3 +211,61 @@ def test_cli_qh_bootstrap_json(tmp_path):
     bad = CliRunner().invoke(app, ["analyze", str(path), "--qh-bootstrap", "1"])
     assert bad.exit_code == 2 and bad.output.startswith("error: --qh-bootstrap")
     assert len(bad.output.strip().splitlines()) == 1
+
+
+BOOT_VARS = ("c_ci_low", "c_ci_high", "c_bias_estimate", "c_stderr_robust",
+             "sigma_bootstrap", "c_numerical_bootstrap")
+
+
+@pytest.fixture(scope="module")
+def noisy_three():
+    """Three noisy runs (two vibrations) without an h0 variable (h0 from the profile)."""
+    ds = _noise_free([0.04, 0.1, 0.04], [200.0, 100.0, 150.0], 0.068, accuracy="fast")
+    ds = ds.assign_coords(run=["a", "b", "c"]).drop_vars("h0")
+    ds["h"] = ds["h"] + np.random.default_rng(11).normal(0.0, 0.02, ds["h"].shape)
+    return ds
+
+
+def test_bootstrap_interval_of_a_run_depends_on_that_run_only(noisy_three):
+    """The bootstrap noise is seeded from each run's own first profile: the interval of a
+    run is the same analysed alone, among others in another order, or lazily in chunks
+    (regression: one generator for the whole batch tied a run's interval to its position
+    and to the other runs)."""
+    ds = noisy_three
+    whole = ndt_xr.analyze(ds)
+    alone = ndt_xr.analyze(ds.isel(run=[1]))
+    shuffled = ndt_xr.analyze(ds.isel(run=[2, 0, 1]))
+    lazy = ds.chunk({"run": 1}).ndt.analyze()
+    assert lazy["c_ci_low"].chunks is not None  # still lazy: the bootstrap is per block
+    lazy = lazy.compute()
+    for name in BOOT_VARS:
+        ref = whole[name]
+        np.testing.assert_allclose(alone[name].values, ref.sel(run=["b"]).values, rtol=1e-12)
+        np.testing.assert_allclose(shuffled[name].sel(run=ref["run"]).values, ref.values,
+                                   rtol=1e-12)
+        np.testing.assert_allclose(lazy[name].values, ref.values, rtol=1e-12)
+    centre = whole["c"] - whole["c_bias_estimate"]  # the interval is bias-corrected
+    assert np.all((whole["c_ci_low"] < centre) & (centre < whole["c_ci_high"]))
+
+
+def test_cli_default_interval_is_the_bootstrap(tmp_path, noisy_three):
+    """`ndt-xr analyze --json` with no option carries the bootstrap interval and says so;
+    `--qh-bootstrap 0` gives the jackknife."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from ndt_xr_cli.main import app
+
+    path = tmp_path / "runs.nc"
+    ndt_xr.save_profiles(noisy_three, path)
+    docs = {}
+    for extra in ([], ["--qh-bootstrap", "0"]):
+        res = CliRunner().invoke(app, ["analyze", str(path), "--json", *extra])
+        assert res.exit_code == 0, res.output
+        docs[bool(extra)] = json.loads(res.stdout)
+    assert "bootstrap" in docs[False]["analysis"]["interval"]
+    assert "jackknife" in docs[True]["analysis"]["interval"]
+    for run in docs[False]["runs"]:
+        assert np.isfinite(run["c_bias_estimate"]) and run["c_ci_low"] < run["c_ci_high"]
+    assert "c_bias_estimate" not in docs[True]["runs"][0]

@@ -213,7 +213,9 @@ def _by_label(da: xr.DataArray, labels: dict) -> np.ndarray:
 
 
 ANALYSIS_VARS = ["c", "c_stderr", "n_points", "n_excluded_steep", "n_excluded_nonfinite",
-                 "slope", "velocity", "q", "height", "v_vib", "gamma", "n_samples"]
+                 "slope", "velocity", "q", "height", "v_vib", "gamma", "n_samples",
+                 # the default q/h interval: a parametric bootstrap seeded per run
+                 "c_ci_low", "c_ci_high", "c_bias_estimate", "c_stderr_robust"]
 
 
 def _check(actual, expect, what: str) -> None:
@@ -264,7 +266,7 @@ def entry_cli(paths, stored, base, folder):
     back = {str(v): k for k, v in stored.labels.items()}
     got = {back[str(r["run"])]: r for r in doc["runs"]}
     assert sorted(got) == sorted(stored.labels)
-    for key in ("c", "c_stderr", "n_points"):
+    for key in ("c", "c_stderr", "n_points", "c_ci_low", "c_ci_high"):
         actual = xr.DataArray([np.nan if got[k][key] is None else got[k][key]
                                for k in stored.labels], dims="run")
         _check(actual, base.analysis[key], f"cli {key}")

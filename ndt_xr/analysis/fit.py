@@ -16,6 +16,7 @@ from ..physics.law import phi
 from ..physics.regime import regime_messages, warn_regime
 from .freemu import _fit_free_mu
 from .kinematics import DEFAULT_WINDOW, kinematics, kinematics_canonical, with_attrs
+from .qhbias import DEFAULT_REPLICATES
 from .robust import QH_INTERVAL, qh_interval
 
 #: Fit methods: "qh", the paper's q/h against the slope; "simulation", h(r, t) itself.
@@ -256,7 +257,7 @@ def by_condition(ds: xr.Dataset, points: Sequence[float] | None = None,
 def analyze(ds: xr.Dataset, points: Sequence[float] | None = None,
             window: float = DEFAULT_WINDOW, bins=None, *, s_jam: float | None = None,
             free_mu: bool = False, flux_method: str = "paper", method: str = "qh",
-            free_h0: bool = False, qh_bootstrap: int = 0,
+            free_h0: bool = False, qh_bootstrap: int = DEFAULT_REPLICATES,
             **simulation_options) -> xr.Dataset:
     """Return the whole analysis of a profiles dataset as one Dataset.
 
@@ -279,11 +280,14 @@ def analyze(ds: xr.Dataset, points: Sequence[float] | None = None,
         :func:`kinematics`.
     s_jam, free_mu, flux_method
         As in :func:`fit_c`.
-    qh_bootstrap : int, default 0
-        With B ≥ 2, the q/h interval is the bias-corrected parametric bootstrap of
-        :mod:`ndt_xr.analysis.qhbias` (one more solve and B q/h analyses per run; adds
-        ``c_bias_estimate``; with ``method="simulation"`` as ``c_qh_*``).  0: the
-        jackknife interval, which excludes the method's bias.
+    qh_bootstrap : int, default 20
+        Replicates B of the q/h interval: the bias-corrected parametric bootstrap of
+        :mod:`ndt_xr.analysis.qhbias` (two solves and B + 2 q/h analyses per run; adds
+        ``c_bias_estimate``, keeps the jackknife as ``c_ci_low_jackknife``, ...; with
+        ``method="simulation"`` all as ``c_qh_*``).  Its 95 % coverage was measured within
+        85-99 % in every cell of the coverage study (docs/inference.md).  0: the
+        delete-one-bin jackknife alone (about a tenth of the cost), which covers the noise
+        but not the method's bias.
 
     Returns
     -------

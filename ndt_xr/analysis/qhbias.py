@@ -23,19 +23,29 @@ grid, times, speed and noise), so they are estimated per run, by the q/h pipelin
    of the pseudo-truth (:data:`NUMERICAL_ACCURACY`).  The point estimate stays the paper's ĉ;
    ``c_bias_estimate`` reports b̂ separately.
 
+Each run's replicate noise comes from a generator seeded by that run's own first profile
+(:func:`_generator`), so a run's interval depends on its data only: not on its label or
+position, on the other runs, or on the files and dask chunks it came in (the invariance
+properties of tests/test_invariance.py).  On dask input the bootstrap is mapped over the
+run chunks and stays lazy.
+
 The noise model is white Gaussian noise on the heights: a measurement with correlated
-noise (a smooth bump that moves with the surface) is not described by it.  Cost: one
-solve (and a fast one) and B + 2 q/h analyses per run (opt-in: ``analyze(..., qh_bootstrap=B)``).
+noise (a smooth bump that moves with the surface) is not described by it.  Cost: two
+solves and B + 2 q/h analyses per run.  It is the default q/h interval of
+:func:`ndt_xr.analysis.fit.analyze` (``qh_bootstrap=20``, :data:`DEFAULT_REPLICATES`):
+the coverage study (docs/inference.md) found the jackknife alone at 0-100 % coverage.
 """
 
 from __future__ import annotations
 
+import hashlib
 import warnings
 
 import numpy as np
 import xarray as xr
 
-from ..data.schema import SCHEMA, disk_radius, edge_height, mark_canonical
+from ..data.heights import default_edge_height
+from ..data.schema import SCHEMA, SCHEMA_VERSION, disk_radius, mark_canonical
 from ..errors import NDTWarning, ParameterError
 from .kinematics import kinematics_canonical, with_attrs
 from .sampling import _fill_along_r
@@ -54,20 +64,31 @@ SEED = 20181128
 #: one by ~3.5e-4·c (measured on the coverage study's σ = 0 cells).
 NUMERICAL_ACCURACY = "fast"
 NUMERICAL_FRACTION = 0.5
+#: Replicates per run of the default analysis: B = 20 keeps the Monte-Carlo error of the
+#: bias estimate at ~0.22 of the spread (carried by the interval's √(1 + 1/B)) for ~9×
+#: the cost of the q/h fit alone (docs/inference.md).
+DEFAULT_REPLICATES = 20
 #: Largest number of runs (replicates × runs) sent through one q/h pipeline call.
 CHUNK_RUNS = 2000
 
 
-def _pseudo_truth(c: xr.Dataset, c_hat: np.ndarray, accuracy: str = "default",
-                  ) -> tuple[np.ndarray, np.ndarray]:
+def _generator(first_profile: np.ndarray, replicates: int) -> np.random.Generator:
+    """The bootstrap noise generator of one run, seeded from its own first profile [mm].
+
+    So a run's replicates depend on its data only: not on its label, its position, the
+    other runs, the files or the chunks it came in, or the unit it was stored in (the
+    heights enter rounded to 1e-6 mm).
+    """
+    key = np.where(np.isfinite(first_profile), np.rint(first_profile * 1e6), -2.0**62)
+    digest = hashlib.sha256(key.astype(np.int64).tobytes() + str(replicates).encode())
+    return np.random.default_rng([SEED, int.from_bytes(digest.digest()[:8], "little")])
+
+
+def _pseudo_truth(h, t, r, params: dict, c_hat, accuracy: str = "default"):
     """Solve every usable run at its ĉ; returns heights (run, time, r) and σ̂ (run,)."""
     from . import simcore
 
-    h = np.asarray(c["h"].values, dtype=float)
-    t = np.asarray(c["time"].values, dtype=float)
-    r = np.asarray(c["r"].values, dtype=float)
-    r0 = np.broadcast_to(np.asarray(disk_radius(c).values, float), c_hat.shape)
-    h0 = np.asarray(edge_height(c).values, float)
+    r0, h0 = params["r0"], params["h0"]
     h_init = _fill_along_r(h[:, 0], r)
     h_init = np.where(np.isfinite(h_init), np.maximum(h_init, 0.0), h_init)
     ok = (np.isfinite(h_init).all(axis=1) & np.isfinite(c_hat) & (c_hat > 0)
@@ -75,10 +96,9 @@ def _pseudo_truth(c: xr.Dataset, c_hat: np.ndarray, accuracy: str = "default",
     pseudo = np.full(h.shape, np.nan)
     for value in np.unique(r0[ok]):
         sel = ok & (r0 == value)
-        params = {k: np.asarray(c[k].values, float)[sel]
-                  for k in ("amplitude", "frequency", "mu")}
-        params.update(h0=h0[sel], r0=float(value), c=c_hat[sel])
-        pseudo[sel] = simcore.solve_batch(h_init[sel], r, t - t[0], params, accuracy)
+        run = {k: params[k][sel] for k in ("amplitude", "frequency", "mu", "h0")}
+        run.update(r0=float(value), c=c_hat[sel])
+        pseudo[sel] = simcore.solve_batch(h_init[sel], r, t - t[0], run, accuracy)
     pseudo = np.where(np.isfinite(h), pseudo, np.nan)
     # σ̂ from second differences along r of the residual (after the first time): white
     # noise gives var = 6σ², while the smooth misfit of ĉ ≠ c (and of the numerics)
@@ -92,31 +112,75 @@ def _pseudo_truth(c: xr.Dataset, c_hat: np.ndarray, accuracy: str = "default",
     return pseudo, np.where(ok & (n > 1), sigma, np.nan)
 
 
-def _profiles(c: xr.Dataset, h: np.ndarray, index: np.ndarray) -> xr.Dataset:
-    """A canonical profiles dataset of heights ``h`` for the runs ``index`` of ``c``."""
-    data = {"h": (("run", "time", "r"), h, dict(c["h"].attrs))}
-    for name in ("amplitude", "frequency", "mu", "h0", "r0"):
-        if name in c.variables:
-            var = c[name]
-            values = var.values[index] if "run" in var.dims else var.values
-            data[name] = (var.dims, values, dict(var.attrs))
-    coords = {"run": ("run", np.arange(index.size), {"long_name": SCHEMA["run"].long_name}),
-              "time": c["time"].variable, "r": c["r"].variable}
-    # every value comes from the validated dataset ``c`` or the simulator plus noise
-    return mark_canonical(xr.Dataset(data, coords=coords, attrs=dict(c.attrs)))
+def _profiles(h: np.ndarray, t, r, params: dict, index: np.ndarray) -> xr.Dataset:
+    """A canonical profiles dataset of heights ``h`` for the runs ``index`` of a block."""
+    def var(name, dims, values):
+        field = SCHEMA[name]
+        units = {} if field.units is None else {"units": field.units}
+        return (dims, values, {**units, "long_name": field.long_name})
+
+    data = {"h": var("h", ("run", "time", "r"), h),
+            **{k: var(k, "run", params[k][index])
+               for k in ("amplitude", "frequency", "mu", "h0", "r0")}}
+    coords = {"run": var("run", "run", np.arange(index.size)), "time": var("time", "time", t),
+              "r": var("r", "r", r)}
+    # every value comes from the validated dataset or the simulator plus noise
+    return mark_canonical(xr.Dataset(data, coords=coords,
+                                     attrs={"ndt_xr_schema": SCHEMA_VERSION}))
 
 
-def _qh_c(c, h, index, options, fit_c) -> np.ndarray:
-    """The q/h estimate of c for heights ``h`` (run, time, r) of the runs ``index``."""
+def _qh_c(h, t, r, params, index, options, fit_c) -> np.ndarray:
+    """The q/h estimate of c for heights ``h`` (run, time, r) of the block's runs ``index``."""
     points, window, bins, flux_method, s_jam = options
     out = np.full(index.size, np.nan)
     for start in range(0, index.size, CHUNK_RUNS):
         part = slice(start, start + CHUNK_RUNS)
-        ds = _profiles(c, h[part], index[part])
+        ds = _profiles(h[part], t, r, params, index[part])
         with warnings.catch_warnings():  # the data's own runs have warned already
             warnings.simplefilter("ignore", NDTWarning)
             kin = kinematics_canonical(ds, points, window, bins, flux_method)
             out[part] = fit_c(kin, s_jam)
+    return out
+
+
+def _bootstrap_block(h, amplitude, frequency, mu, r0, c_hat, h0=None, *, t, r, replicates,
+                     options, fit_c) -> np.ndarray:
+    """Bias, spread, numerical bound and σ̂ (run, 4) for one block of runs (numpy).
+
+    ``h`` (run, time, r) [mm] and the per-run parameters of a canonical dataset (r0 and
+    h0 may be scalars; h0 None: the schema's default from the first profile), ``c_hat``
+    (run,) the q/h estimates.
+    """
+    h = np.asarray(h, dtype=float)
+    c_hat = np.asarray(c_hat, dtype=float)
+    shape = c_hat.shape
+    given = dict(amplitude=amplitude, frequency=frequency, mu=mu, r0=r0)
+    params = {k: np.broadcast_to(np.asarray(v, dtype=float), shape).copy()
+              for k, v in given.items()}
+    params["h0"] = (default_edge_height(h[:, 0], r, params["r0"]) if h0 is None else
+                    np.broadcast_to(np.asarray(h0, dtype=float), shape).copy())
+    out = np.full((*shape, 4), np.nan)
+    if not h.shape[0]:
+        return out
+    pseudo, sigma = _pseudo_truth(h, t, r, params, c_hat)
+    coarse, _ = _pseudo_truth(h, t, r, params, c_hat, NUMERICAL_ACCURACY)
+    good = np.flatnonzero(np.isfinite(sigma))  # runs without a pseudo-truth stay NaN
+    b, n = replicates, good.size
+    heights = np.empty((b + 2, n, *h.shape[1:]))
+    for j, i in enumerate(good):
+        # single precision is plenty for noise, and half the cost of drawing it
+        z = _generator(h[i, 0], b).standard_normal((b, *h.shape[1:]), dtype=np.float32)
+        np.multiply(z, sigma[i], out=heights[:b, j])
+        heights[:b, j] += pseudo[i]
+    # the noise-free pseudo-truths at both accuracies go through the pipeline too
+    heights[b], heights[b + 1] = pseudo[good], coarse[good]
+    values = _qh_c(t=t, r=r, params=params, index=np.tile(good, b + 2), options=options,
+                   fit_c=fit_c, h=heights.reshape(-1, *h.shape[1:])).reshape(b + 2, n)
+    boot = values[:b]
+    out[good, 0] = np.mean(boot, axis=0) - c_hat[good]
+    out[good, 1] = np.std(boot, axis=0, ddof=1)
+    out[good, 2] = NUMERICAL_FRACTION * np.abs(values[b] - values[b + 1])
+    out[good, 3] = sigma[good]
     return out
 
 
@@ -153,23 +217,22 @@ def qh_bootstrap(c: xr.Dataset, fit: xr.Dataset, replicates: int, fit_c, *, poin
     from scipy.stats import t as student
 
     b = int(replicates)
-    c_hat = np.asarray(fit["c"].values, dtype=float)
-    pseudo, sigma = _pseudo_truth(c, c_hat)
-    coarse, _ = _pseudo_truth(c, c_hat, NUMERICAL_ACCURACY)
-    good = np.flatnonzero(np.isfinite(sigma))  # runs without a pseudo-truth stay NaN
-    rng = np.random.default_rng(SEED)
-    noise = rng.standard_normal((b * good.size, *pseudo.shape[1:]))
-    noisy = np.tile(pseudo[good], (b, 1, 1)) + noise * np.tile(sigma[good], b)[:, None, None]
-    # the noise-free pseudo-truths at both accuracies go through the pipeline too
-    heights = np.concatenate([noisy, pseudo[good], coarse[good]])
-    boot = np.full((b + 2, c_hat.size), np.nan)
-    boot[:, good] = _qh_c(c, heights, np.tile(good, b + 2),
-                          (points, window, bins, flux_method, s_jam), fit_c,
-                          ).reshape(b + 2, good.size)
-    boot, numerical = boot[:b], NUMERICAL_FRACTION * np.abs(boot[b] - boot[b + 1])
-    bias = np.mean(boot, axis=0) - c_hat
-    spread = np.std(boot, axis=0, ddof=1)
+    h = c["h"]
+    if h.chunks is not None:  # whole profiles and times per block; blocks along run
+        h = h.chunk({"time": -1, "r": -1})
+    kwargs = dict(t=np.asarray(c["time"].values, dtype=float),
+                  r=np.asarray(c["r"].values, dtype=float), replicates=b,
+                  options=(points, window, bins, flux_method, s_jam), fit_c=fit_c)
+    inputs = [h, c["amplitude"], c["frequency"], c["mu"], disk_radius(c), fit["c"]]
+    if "h0" in c.variables:  # else each block takes the default from its first profiles
+        inputs.append(c["h0"])
+    stats = xr.apply_ufunc(
+        _bootstrap_block, *inputs, input_core_dims=[["time", "r"]] + [[]] * (len(inputs) - 1),
+        output_core_dims=[["stat"]], kwargs=kwargs, dask="parallelized",
+        output_dtypes=[float], dask_gufunc_kwargs={"output_sizes": {"stat": 4}})
+    bias, spread, numerical, sigma = (stats.isel(stat=k, drop=True) for k in range(4))
     half = np.hypot(student.ppf(0.975, b - 1) * spread * np.sqrt(1.0 + 1.0 / b), numerical)
+    c_hat = fit["c"]
     out = fit.copy()
     for name in ("c_ci_low", "c_ci_high", "c_stderr_robust"):
         keep = name.replace("robust", "jackknife") if "stderr" in name else name + "_jackknife"
@@ -184,13 +247,13 @@ def qh_bootstrap(c: xr.Dataset, fit: xr.Dataset, replicates: int, fit_c, *, poin
                             "c itself is not corrected)"),
     }
     for name, (values, long_name) in new.items():
-        out[name] = with_attrs(like.copy(data=values), name, "1", long_name)
+        out[name] = with_attrs(values, name, "1", long_name)
         out[name].attrs["interval"] = BOOT_INTERVAL
-    out["sigma_bootstrap"] = with_attrs(like.copy(data=sigma), "sigma_bootstrap", "mm",
+    out["sigma_bootstrap"] = with_attrs(sigma, "sigma_bootstrap", "mm",
                                         "height noise of the bootstrap replicates (from "
                                         "second differences of h minus the pseudo-truth)")
     out["c_numerical_bootstrap"] = with_attrs(
-        like.copy(data=numerical), "c_numerical_bootstrap", "1",
+        numerical, "c_numerical_bootstrap", "1",
         "numerical bound of the bias estimate: half the q/h c difference of the "
         "default and fast noise-free pseudo-truths")
     out["n_bootstrap"] = with_attrs(xr.full_like(like, b, dtype=int), "n_bootstrap", "1",

@@ -14,7 +14,8 @@ import xarray as xr
 
 from ..errors import ProfileSchemaError
 
-__all__ = ["MAX_HEIGHT_MM", "NEGATIVE_NOISE_FRACTION", "check_heights", "checked_lazily"]
+__all__ = ["MAX_HEIGHT_MM", "NEGATIVE_NOISE_FRACTION", "check_heights", "checked_lazily",
+           "default_edge_height"]
 
 
 def _fail(name: str, problem: str, fix: str) -> ProfileSchemaError:
@@ -77,3 +78,11 @@ def checked_lazily(h: xr.DataArray, runs: np.ndarray) -> xr.DataArray:
         return block
 
     return h.copy(data=h.data.map_blocks(check, dtype=h.dtype, token="ndt-checked-h"))
+
+
+def default_edge_height(first: np.ndarray, r: np.ndarray, r0: np.ndarray) -> np.ndarray:
+    """h0 [mm] per run where none is given: the first profile ``first`` (run, r) [mm] at
+    its largest finite sample with r ≤ r0 [mm]; NaN for a run without one."""
+    usable = np.isfinite(first) & (np.asarray(r)[None, :] <= np.asarray(r0)[:, None] + 1e-9)
+    last = usable.shape[1] - 1 - np.argmax(usable[:, ::-1], axis=1)
+    return np.where(usable.any(axis=1), first[np.arange(first.shape[0]), last], np.nan)

@@ -33,7 +33,7 @@ import xarray as xr
 
 from ..errors import ProfileSchemaError, UnitError
 from . import canonical_identity as _identity
-from .heights import check_heights, checked_lazily
+from .heights import check_heights, checked_lazily, default_edge_height
 from .units import INTERNAL_UNITS, STANDARD_GRAVITY_MM_S2, conversion_factor
 
 __all__ = [
@@ -342,15 +342,12 @@ def edge_height(ds: xr.Dataset) -> xr.DataArray:
         h0 = (ds["h0"] * _units_of(ds["h0"], SCHEMA["h0"])).broadcast_like(ds["run"])
     else:
         c = canonical(ds)
-        r0 = disk_radius(c).values
-        first = np.asarray(c["h"].isel(time=0).values, dtype=float)
-        usable = np.isfinite(first) & (c["r"].values[None, :] <= r0[:, None] + 1e-9)
-        if not np.all(usable.any(axis=1)):
+        values = default_edge_height(np.asarray(c["h"].isel(time=0).values, dtype=float),
+                                     c["r"].values, disk_radius(c).values)
+        if not np.all(np.isfinite(values)):
             raise _fail("h0", "cannot default: h has no finite sample at r ≤ r0 at the first time",
                         "set ds['h0'] explicitly")
-        last = usable.shape[1] - 1 - np.argmax(usable[:, ::-1], axis=1)
-        h0 = xr.DataArray(first[np.arange(first.shape[0]), last], dims="run",
-                          coords={"run": c["run"].values})
+        h0 = xr.DataArray(values, dims="run", coords={"run": c["run"].values})
     h0 = h0.astype(float)
     h0.attrs = {"units": "mm", "long_name": SCHEMA["h0"].long_name}
     return h0.rename("h0")
