@@ -350,9 +350,16 @@ def markdown(rows: list[dict], timing: dict, command: str, replicates_n: int) ->
                      f"{timing['ablation']['v_vib_mm_s']:.0f} mm/s, c = "
                      f"{timing['ablation']['c_true']:g}"),
         "## Targets not met", "",
+        "By the defaults of both methods (the simulation fit; q/h with its bootstrap "
+        "interval):", "",
     ]
     misses = _misses(rows, timing)
-    lines += [f"* {m}" for m in misses] if misses else ["None."]
+    default = [m for m in misses if "qh_bootstrap=0" not in m]
+    lean = [m for m in misses if "qh_bootstrap=0" in m]
+    lines += [f"* {m}" for m in default] if default else ["None."]
+    lines += ["", "By the jackknife interval alone (`qh_bootstrap=0`, not the default), "
+              "against the q/h target:", ""]
+    lines += [f"* {m}" for m in lean] if lean else ["None."]
     lines.append("")
     return "\n".join(lines)
 
