@@ -341,9 +341,9 @@ def test_damaged_data_name_the_file(tmp_path):
 
 
 def test_large_runs_are_written_in_slabs_and_read_back_exactly(tmp_path, monkeypatch):
-    from ndt_xr.data import io
+    from ndt_xr.data import netcdf_write
 
-    monkeypatch.setattr(io, "SLAB_BYTES", 64 * 1024)
+    monkeypatch.setattr(netcdf_write, "SLAB_BYTES", 64 * 1024)
     h = np.random.default_rng(2).uniform(1, 9, (3, 200, 81))  # 130 KB per run
     ds = ndt_xr.make_profiles(h, r=np.linspace(0, 40, 81), time=np.arange(200) * 0.1,
                               amplitude=0.04, frequency=200.0, mu=0.45)

@@ -1,4 +1,4 @@
-"""Small in-memory datasets are written without dask: the same file as ``to_netcdf``.
+"""Small datasets are written without dask tasks: the same file as ``to_netcdf``.
 
 Also: a simulation and its write in a fresh process import neither ``dask.array`` nor
 ``dask.distributed`` nor ``scipy.interpolate`` (issue 13: ~1 s of ``ndt-xr simulate``).
@@ -15,7 +15,7 @@ import pytest
 import xarray as xr
 
 import ndt_xr
-from ndt_xr.data import io
+from ndt_xr.data import netcdf_write
 
 
 def _describe(path) -> dict:
@@ -41,7 +41,7 @@ def test_fast_write_gives_the_file_to_netcdf_gives(tmp_path, kind, small_profile
     for name in out.variables:
         out[name].encoding = {}
     out.to_netcdf(tmp_path / "xr.nc", engine="netcdf4", format="NETCDF4",
-                  encoding=io._encoding(out))
+                  encoding=netcdf_write._encoding(out))
     assert _describe(fast) == _describe(tmp_path / "xr.nc")
     with ndt_xr.open_profiles(fast) as a, ndt_xr.open_profiles(tmp_path / "xr.nc") as b:
         xr.testing.assert_identical(a.load(), b.load())
@@ -50,18 +50,39 @@ def test_fast_write_gives_the_file_to_netcdf_gives(tmp_path, kind, small_profile
 def test_large_data_still_go_in_slabs(tmp_path, monkeypatch, small_profiles):
     """Above SLAB_BYTES the interruptible slab path is taken, with the same file."""
     ds = small_profiles(3)
-    assert io._small_in_memory(ndt_xr.canonical(ds))
+    assert netcdf_write._small_in_memory(ndt_xr.canonical(ds))
     ndt_xr.save_profiles(ds, tmp_path / "small.nc")
-    monkeypatch.setattr(io, "SLAB_BYTES", 64)
-    assert not io._small_in_memory(ndt_xr.canonical(ds))
+    monkeypatch.setattr(netcdf_write, "SLAB_BYTES", 64)
+    assert not netcdf_write._small_in_memory(ndt_xr.canonical(ds))
     calls = []
-    original = io._write_in_slabs
-    monkeypatch.setattr(io, "_write_in_slabs", lambda *a: calls.append(1) or original(*a))
+    original = netcdf_write._write_in_slabs
+    monkeypatch.setattr(netcdf_write, "_write_in_slabs", lambda *a: calls.append(1) or original(*a))
     ndt_xr.save_profiles(ds, tmp_path / "slabs.nc")
     assert calls  # (the disk chunks follow SLAB_BYTES too: compare the contents)
     with ndt_xr.open_profiles(tmp_path / "small.nc") as a, \
             ndt_xr.open_profiles(tmp_path / "slabs.nc") as b:
         xr.testing.assert_identical(a.load(), b.load())
+
+
+@pytest.mark.parametrize("per_chunk", [False, True])
+def test_small_lazy_campaigns_take_the_direct_write(tmp_path, monkeypatch, small_profiles,
+                                                    per_chunk):
+    """A lazy campaign no bigger than one slab is computed once and written directly:
+    the same files as the slab path, which larger lazy campaigns still take."""
+    lazy = small_profiles(3).chunk({"run": 1})
+    slab_calls = []
+    original = netcdf_write._write_in_slabs
+    monkeypatch.setattr(netcdf_write, "_write_in_slabs",
+                        lambda *a: slab_calls.append(1) or original(*a))
+    direct = ndt_xr.write_campaign(lazy, tmp_path / "direct", per_chunk=per_chunk)
+    assert not slab_calls
+    monkeypatch.setattr(netcdf_write, "SLAB_BYTES", 64)
+    slabs = ndt_xr.write_campaign(lazy, tmp_path / "slabs", per_chunk=per_chunk)
+    assert slab_calls
+    pairs = zip(direct, slabs, strict=True) if per_chunk else [(direct, slabs)]
+    for a, b in pairs:  # (the disk chunks follow SLAB_BYTES: compare the contents)
+        with ndt_xr.open_profiles(a) as x, ndt_xr.open_profiles(b) as y:
+            xr.testing.assert_identical(x.load(), y.load())
 
 
 def test_fast_write_refuses_bad_attributes_like_to_netcdf(tmp_path, small_profiles):
