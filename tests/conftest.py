@@ -12,6 +12,10 @@
   the objects alive: late in the suite (numba, xarray, dask, matplotlib, astropy loaded)
   each open spent ~0.16 s there, 37 s in all.  Frozen, a collection sees only the
   current module's objects, which are the ones its tests create and drop.
+
+* The suite runs on two pytest-xdist workers (``addopts`` in pyproject.toml), and the
+  test modules that take tens of seconds (:data:`LONG_MODULES`) are collected first, so
+  that the two workers share them instead of one running the last of them alone.
 """
 
 from __future__ import annotations
@@ -21,6 +25,16 @@ import gc
 import numpy as np
 import pytest
 import typer.testing
+
+#: Modules whose tests run for tens of seconds each (the invariance properties at 200
+#: examples, the notebook): scheduled before the rest (speed only; the order is otherwise
+#: the collection order).
+LONG_MODULES = ("tests/test_invariance.py", "tests/test_notebook.py")
+
+
+def pytest_collection_modifyitems(session, config, items):
+    items.sort(key=lambda item: not item.nodeid.startswith(LONG_MODULES))
+
 
 _build = typer.testing._get_command
 _built: dict[int, tuple] = {}
