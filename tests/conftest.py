@@ -16,6 +16,11 @@
 * The suite runs on two pytest-xdist workers (``addopts`` in pyproject.toml), and the
   test modules that take tens of seconds (:data:`LONG_MODULES`) are collected first, so
   that the two workers share them instead of one running the last of them alone.
+* Before the workers start, the controlling process compiles numba's kernels once
+  (:func:`_compile_once`; in a fresh environment ~25 s, otherwise ~2 s of loading them
+  from numba's cache).  Otherwise both workers, and the notebook's and the CLI tests'
+  processes, would each compile the same kernels at the same time, ~90 s of a fresh
+  environment's suite.
 """
 
 from __future__ import annotations
@@ -30,6 +35,28 @@ import typer.testing
 #: examples, the notebook): scheduled before the rest (speed only; the order is otherwise
 #: the collection order).
 LONG_MODULES = ("tests/test_invariance.py", "tests/test_notebook.py")
+
+
+def pytest_configure(config):
+    workers = config.getoption("numprocesses", default=None)
+    if workers and not hasattr(config, "workerinput"):  # the xdist controller
+        _compile_once()
+
+
+def _compile_once() -> None:
+    """Compile the batch kernel, the simulation fit's kernels and (unless it came with
+    the installation) the ahead-of-time single-run kernel, and leave them in numba's
+    cache: the run, time and radius counts are tiny, the compiled code the same."""
+    import warnings
+
+    import ndt_xr
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        like = ndt_xr.paper_pile(mu=[0.45, 0.5], t_end=0.5, dr=5.0, dt_out=0.1)
+        sim = ndt_xr.simulate(like, 0.068, accuracy="fast")  # the JIT batch kernel
+        ndt_xr.simulate(like.isel(run=[0]), 0.068, accuracy="fast")  # ahead of time
+        ndt_xr.analyze(sim, method="simulation", qh_bootstrap=0)  # the fit's kernels
 
 
 def pytest_collection_modifyitems(session, config, items):

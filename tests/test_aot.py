@@ -85,9 +85,11 @@ def test_fresh_process_runs_one_simulation_without_numba(ahead):
 
 @pytest.fixture
 def empty_cache(tmp_path, monkeypatch):
-    """A cache folder of its own (NUMBA_CACHE_DIR) with nothing built in it."""
+    """A cache folder of its own (NUMBA_CACHE_DIR) with nothing built in it, and no module
+    compiled by the installation."""
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(aot, "_LOADED", {})
+    monkeypatch.setattr(aot, "_shipped", lambda name: tmp_path / "not-installed" / name)
     return tmp_path
 
 
@@ -142,3 +144,19 @@ def test_the_key_follows_the_kernel_source(monkeypatch):
         monkeypatch.undo()
         aot._key.cache_clear()
     assert aot._key() == first
+
+
+def test_the_module_the_installation_compiled_is_found(empty_cache, monkeypatch):
+    """setup.py compiles the module into the package's __pycache__; with another cache
+    folder (NUMBA_CACHE_DIR, or a read-only package) it is still found there."""
+    assert aot.build()  # into the empty cache folder
+    built = aot.module_path()
+    installed = empty_cache / "package" / built.name
+    installed.parent.mkdir()
+    built.rename(installed)
+    monkeypatch.setattr(aot, "_LOADED", {})
+    monkeypatch.setattr(aot, "_shipped", lambda name: installed.parent / name)
+    calls = []
+    monkeypatch.setattr(aot, "_compile", lambda folder, name: calls.append(name))
+    assert aot.load() is not None and aot.build() and not calls  # found, not rebuilt
+    assert not built.exists()

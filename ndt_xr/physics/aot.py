@@ -14,7 +14,9 @@ next to the kernel when writable, else ``~/.cache/ndt-xr``); so a changed kernel
 machine makes a new one and an old one is never used.  Building needs a C compiler and
 takes ~10-20 s of CPU; like the JIT compilation it is done once, on the first single-run
 simulation in a fresh environment (announced on stderr on a terminal; ``NDT_XR_NO_AOT=1``
-turns the module off), or by ``python -m ndt_xr.physics.aot``.  Without the module the JIT
+turns the module off), or by ``python -m ndt_xr.physics.aot``; ``pip install`` compiles it
+into the package already (``setup.py``), where it is found even when the package's folder
+is read-only.  Without the module the JIT
 kernel runs, as before.  A build that fails (no C compiler) leaves a marker, so it is not
 retried for that key.  Batches (several runs) keep the JIT kernel: its ``prange`` uses
 every core.
@@ -101,10 +103,18 @@ def load() -> Callable | None:
         path = module_path()
     except OSError:  # pragma: no cover - unreadable sources: no ahead-of-time kernel
         return None
+    shipped = _shipped(path.name)
+    if not path.is_file() and shipped.is_file():
+        path = shipped
     key = str(path)
     if key not in _LOADED:
         _LOADED[key] = _import(path)
     return _LOADED[key]
+
+
+def _shipped(name: str) -> Path:
+    """Where the installation compiled the module (setup.py): next to the kernel."""
+    return _HERE / "__pycache__" / name
 
 
 def _import(path: Path) -> Callable | None:
@@ -138,7 +148,7 @@ def build(*, announce: bool = False) -> bool:
 
 def _build(announce: bool) -> bool:
     path = module_path()
-    if path.is_file():
+    if path.is_file() or load() is not None:  # (or the one the installation compiled)
         return load() is not None
     if _failed_marker(path).exists() or os.environ.get(ENV_OFF):
         return False
