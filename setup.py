@@ -58,9 +58,12 @@ class BuildWithKernel(build_py):
         except Exception as exc:  # no numba or no compiler: compiled on first use instead
             print(f"ndt-xr: kernel not compiled ahead of time ({type(exc).__name__}: {exc})")
             built = False
-        # a failed build leaves a marker that would stop the installed package retrying
-        for marker in (physics / "__pycache__").glob("*.failed"):
-            marker.unlink()
+        # keep the module only: a failed build leaves a marker that would stop the
+        # installed package retrying, and numba's cache of the kernel compiled here names
+        # this build's stand-in package, which the installed package cannot import
+        for leftover in (physics / "__pycache__").glob("*"):
+            if leftover.suffix in (".failed", ".nbi", ".nbc", ".pyc"):
+                leftover.unlink()
         print(f"ndt-xr: ahead-of-time kernel {'compiled' if built else 'not compiled'}")
 
 
