@@ -329,9 +329,20 @@ def test_real_process_one_line(args, tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+#: The child restores Python's own SIGINT handling first: a process started with SIGINT
+#: ignored keeps it ignored, as a background job should (Python, and ndt-xr's deferral
+#: during writes, respect SIG_IGN), and that state is inherited from whatever started the
+#: process.  Twice in a fresh environment's full suite (never alone) this test's child
+#: ran to the end, exit 0, after the SIGINT; tests/fuzz/test_signals.py's child makes the
+#: same call.  A terminal's ``ndt-xr`` starts with the default handling.
+_SIGINT_CHILD = ("import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+                 "from ndt_xr_cli.main import app; app()")
+
+
 def test_sigint_exits_130_with_one_line(tmp_path):
-    proc = subprocess.Popen([*_ndt_xr(), "simulate", "--t-end", "3000s", "--dt-out", "1s",
-                             "--accuracy", "reference", "--method", "rosenbrock",
+    parent = signal.getsignal(signal.SIGINT), signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    proc = subprocess.Popen([sys.executable, "-c", _SIGINT_CHILD, "simulate", "--t-end", "3000s",
+                             "--dt-out", "1s", "--accuracy", "reference", "--method", "rosenbrock",
                              "--resolution", "0.002mm",  # the run at dr 0.05 mm ends in ~4 s
                              "--out", "x.nc"],
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -340,7 +351,7 @@ def test_sigint_exits_130_with_one_line(tmp_path):
     assert proc.poll() is None, "the run ended before the signal; make it longer"
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, (out, err)
+    assert proc.returncode == 130, (out, err, f"parent SIGINT handler and mask: {parent}")
     lines = [x for x in (out + err).splitlines() if x.strip()]
     assert len(lines) == 1 and lines[0].startswith("error: interrupted"), lines
     assert not list(tmp_path.iterdir())
