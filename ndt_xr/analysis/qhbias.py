@@ -45,7 +45,7 @@ import numpy as np
 import xarray as xr
 
 from ..data.heights import default_edge_height
-from ..data.schema import SCHEMA, SCHEMA_VERSION, disk_radius, mark_canonical
+from ..data.schema import SCHEMA_VERSION, disk_radius, mark_canonical
 from ..errors import NDTWarning, ParameterError
 from .kinematics import kinematics_canonical, with_attrs
 from .sampling import _fill_along_r
@@ -114,10 +114,7 @@ def _pseudo_truth(h, t, r, params: dict, c_hat, accuracy: str = "default"):
 
 def _profiles(h: np.ndarray, t, r, params: dict, index: np.ndarray) -> xr.Dataset:
     """A canonical profiles dataset of heights ``h`` for the runs ``index`` of a block."""
-    def var(name, dims, values):
-        field = SCHEMA[name]
-        units = {} if field.units is None else {"units": field.units}
-        return (dims, values, {**units, "long_name": field.long_name})
+    from .simcore import schema_variable as var
 
     data = {"h": var("h", ("run", "time", "r"), h),
             **{k: var(k, "run", params[k][index])
@@ -232,12 +229,11 @@ def qh_bootstrap(c: xr.Dataset, fit: xr.Dataset, replicates: int, fit_c, *, poin
         output_dtypes=[float], dask_gufunc_kwargs={"output_sizes": {"stat": 4}})
     bias, spread, numerical, sigma = (stats.isel(stat=k, drop=True) for k in range(4))
     half = np.hypot(student.ppf(0.975, b - 1) * spread * np.sqrt(1.0 + 1.0 / b), numerical)
-    c_hat = fit["c"]
     out = fit.copy()
     for name in ("c_ci_low", "c_ci_high", "c_stderr_robust"):
         keep = name.replace("robust", "jackknife") if "stderr" in name else name + "_jackknife"
         out[keep] = fit[name].rename(keep)
-    like = fit["c"]
+    like = c_hat = fit["c"]
     new = {
         "c_stderr_robust": (spread, "standard error of c: spread of the q/h c over the "
                             "parametric bootstrap replicates"),

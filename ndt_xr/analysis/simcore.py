@@ -84,16 +84,18 @@ def solve_batch(h_init: NDArray, r: NDArray, t_dense: NDArray, params: dict,
     return np.asarray(sim["h"].values)
 
 
+def schema_variable(name: str, dims, values) -> tuple:
+    """``(dims, values, attrs)`` of the schema variable ``name`` in its canonical unit."""
+    field = SCHEMA[name]
+    units = {} if field.units is None else {"units": field.units}
+    return (dims, values, {**units, "long_name": field.long_name})
+
+
 def like_dataset(h_init: NDArray, r: NDArray, t_dense: NDArray, params: dict) -> xr.Dataset:
     """The canonical profiles dataset :func:`solve_batch` hands to the simulator."""
     n = h_init.shape[0]
     h = np.broadcast_to(h_init[:, None, :], (n, t_dense.size, r.size))
-
-    def var(name, dims, values):
-        field = SCHEMA[name]
-        units = {} if field.units is None else {"units": field.units}
-        return (dims, values, {**units, "long_name": field.long_name})
-
+    var = schema_variable
     like = xr.Dataset(
         {"h": var("h", ("run", "time", "r"), h),
          **{k: var(k, "run", np.asarray(params[k], float))

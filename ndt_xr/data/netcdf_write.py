@@ -118,13 +118,14 @@ def write_netcdf(parts: Sequence[xr.Dataset], tmps: Sequence[Path], encoding: di
     in one pass) are written directly, without dask tasks (see :func:`_write_small`).
     """
     try:
-        small = _store_api() is not None and not progress
-        if small and not all(_small_in_memory(part) for part in parts):
+        store = _store_api() is not None
+        direct = store and all(_small_in_memory(part) for part in parts)
+        if (store and not direct and not progress
+                and sum(part.nbytes for part in parts) <= SLAB_BYTES):
             # lazy but no bigger than one slab: one pass on the active scheduler, then
             # the direct write (a slab is what the slab path would hold in memory anyway)
-            small = sum(part.nbytes for part in parts) <= SLAB_BYTES
-            parts = _computed(parts) if small else parts
-        if small:
+            parts, direct = _computed(parts), True
+        if direct:
             _write_small(parts, tmps, encoding)
         else:
             _write_in_slabs(parts, tmps, encoding, progress)
