@@ -54,15 +54,16 @@ class AccuracySetting:
     atol: float
 
 
-#: Accuracy presets of the simulator (``accuracy=``, ``--accuracy``).  On the canonical
-#: scene (docs/benchmarks.md) "default" is within ~1e-4 mm of a converged solution (on
-#: every corner of the parameter box of docs/numerics.md too; its rtol is set by the
-#: relative decay of thin reliefs on thick layers, docs/numerics.md), "fast" within
-#: ~1e-3 mm (like the paper's explicit scheme) and "reference" within ~1e-6 mm.
+#: Accuracy presets of the simulator (``accuracy=``, ``--accuracy``).  The compiled
+#: kernel controls its local error relative to the pile's relief max|h − h0|
+#: (docs/numerics.md).  On the canonical scene (docs/benchmarks.md) "default" is within
+#: ~1e-4 mm of a converged solution (within 2e-4 mm on every corner of the parameter box
+#: of docs/numerics.md too), "fast" within ~1e-3 mm (like the paper's explicit scheme)
+#: and "reference" within ~2e-6 mm.
 #: ``resolution``/``rtol``/``atol`` given explicitly override the preset.
 ACCURACY_PRESETS: dict[str, AccuracySetting] = {
     "fast": AccuracySetting(resolution=0.5, rtol=3e-4, atol=3e-6),
-    "default": AccuracySetting(resolution=0.25, rtol=2e-5, atol=2e-7),
+    "default": AccuracySetting(resolution=0.25, rtol=5e-5, atol=5e-7),
     "reference": AccuracySetting(resolution=0.05, rtol=1e-8, atol=1e-10),
 }
 

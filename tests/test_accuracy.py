@@ -122,9 +122,10 @@ def _corners():
 def test_default_preset_meets_2e4_on_every_corner_of_the_parameter_box():
     """μ 0.40–0.50, max slope 0.5–0.9μ, h0 0.5–1.5 mm, A 0.02–0.06 mm, f 100–300 Hz,
     c 0.04–0.10: the default is within 2e-4 mm of a converged solution at every corner
-    (measured worst 8.1e-5 mm with the Rodas3 kernel at rtol 2e-5; 9.3e-5 mm with the former
-    second-order integrator at rtol 1e-5).  The reference (dr 0.05 mm, rtol 1e-9) is itself
-    within ~5e-6 mm."""
+    (measured worst 1.3e-4 mm with the Rodas3 kernel at rtol 5e-5, the error relative to the
+    relief; 8.1e-5 mm at rtol 2e-5 relative to h; 9.3e-5 mm with the former second-order
+    integrator at rtol 1e-5).  The reference (dr 0.05 mm, rtol 1e-9) is itself within
+    ~5e-6 mm."""
     like, c = _corners()
     sim = ndt_xr.simulate(like, c)
     ref = ndt_xr.simulate(like, c, resolution=0.05, rtol=1e-9, atol=1e-11)

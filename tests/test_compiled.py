@@ -64,15 +64,15 @@ def test_kernel_discretisation_equals_the_numpy_one(law, max_slope, delta):
 @pytest.mark.parametrize("other", ["bdf", "radau"])
 def test_compiled_agrees_with_the_scipy_paths_at_the_default_preset(other):
     """The default preset against SciPy's BDF/Radau run tight (rtol 1e-7) on the same grid:
-    the default's time error on this scene (measured 1.8e-5 mm; 1.0e-4 mm at rtol 1e-4) is
-    within 5e-5 mm; with the grid's error it stays within 2e-4 mm of converged solutions
-    (test_accuracy.py)."""
+    the default's time error on this scene (measured 7.5e-5 mm at rtol 5e-5, the error
+    controlled relative to the relief) is within 1.2e-4 mm; with the grid's error it stays
+    within 2e-4 mm of converged solutions (test_accuracy.py)."""
     like = ndt_xr.paper_pile(t_end=2.0, dt_out=0.25)
     a = ndt_xr.simulate(like, 0.068)
     b = ndt_xr.simulate(like, 0.068, method=other, rtol=1e-7, atol=1e-9)
     assert a.attrs["simulation_method"] == "compiled"
     # both solve the same semi-discrete system, the SciPy path far tighter
-    assert float(abs(a.h - b.h).max()) < 5e-5
+    assert float(abs(a.h - b.h).max()) < 1.2e-4
     np.testing.assert_allclose(a.outflow_volume, b.outflow_volume, rtol=2e-3, atol=1e-3)
 
 

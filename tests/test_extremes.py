@@ -140,14 +140,15 @@ def test_long_relaxation_to_flat_state():
     assert sim.attrs["simulation_steps"] < 1000  # cost stays reasonable over 1e4 s
     # steps grow by orders of magnitude as the pile flattens
     assert sim.attrs["simulation_max_step_s"] > 100.0
-    assert sim.attrs["simulation_min_step_s"] < 1e-3
+    assert sim.attrs["simulation_min_step_s"] < 1e-2  # (measured 1.4e-3 s)
     assert _balance(sim) <= 1e-8
     relief = np.nanmax(sim["h"].isel(run=0).values, axis=1) - 1.0
-    # the relief decays monotonically, to within the local tolerance of the step control
-    # (atol + rtol·h0, 2e-5 mm) once it has reached that level: steps of hours then wobble
-    # below it (measured: by 4.5e-7 mm, above atol = 2e-7 mm)
+    # the relief decays monotonically, to within atol once it has decayed to that level: the
+    # local error is controlled relative to the relief (atol + rtol·max|h − h0|), so steps of
+    # hours on a flat layer wobble by far less than atol (measured 1.3e-8 mm against 5e-7 mm;
+    # with the error relative to h, 4.5e-7 mm against atol 2e-7 mm at the former preset)
     preset = ndt_xr.ACCURACY_PRESETS["default"]
-    assert np.all(np.diff(relief) <= preset.atol + preset.rtol * 1.0)
+    assert np.all(np.diff(relief) <= preset.atol)
 
 
 # ------------------------------------------------------------------------------- scaling

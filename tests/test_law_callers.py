@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from fractions import Fraction
 
 import astropy.units as u
 import numpy as np
@@ -74,6 +75,30 @@ def test_the_scalar_law_and_the_array_law_agree():
                               for a, m, j in zip(s, mu, s_jam, strict=True)])
             np.testing.assert_array_equal(pairs[:, 0], law.phi(s, mu, delta, name, s_jam))
             np.testing.assert_array_equal(pairs[:, 1], law.phi_prime(s, mu, delta, name, s_jam))
+
+
+def test_the_law_keeps_full_precision_next_to_its_singularity():
+    """φ and φ′ to a few ulps of exact rational arithmetic, up to S = μ(1 − 1e-9).
+
+    The bare law diverges at |S| = μ, and a naive ``1 − (S/μ)²`` loses digits to the
+    rounding of ``(S/μ)²`` there (relative error 6e-9 at μ(1 − 1e-8) with the former
+    formula); the kernel meets such slopes with δ ≤ 1e-8 or at the continuation's knot.
+    """
+    rng = np.random.default_rng(11)
+    mu = rng.uniform(0.3, 0.7, 200)
+    x = np.concatenate([mu[:100] * (1.0 - 10.0 ** rng.uniform(-9, -1, 100)),
+                        mu[100:] * 10.0 ** rng.uniform(-9, 0, 100), [0.0]])
+    mu = np.append(mu, 0.45)
+    got_phi, got_der = law.phi(x, mu, 0.0), law.phi_prime(x, mu, 0.0)
+    for xi, mi, p, d in zip(x, mu, got_phi, got_der, strict=True):
+        xe, me = Fraction(float(xi)), Fraction(float(mi))
+        q = me * me / (me * me - xe * xe)
+        want_p, want_d = xe * q, q * q * (1 + xe * xe / (me * me))
+        assert abs(Fraction(float(d)) / want_d - 1) < 4e-15
+        if xi > 0:
+            assert abs(Fraction(float(p)) / want_p - 1) < 4e-15
+        else:
+            assert p == 0.0 and d == 1.0
 
 
 def test_the_mu_derivative_is_that_of_the_law():

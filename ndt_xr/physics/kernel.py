@@ -9,9 +9,12 @@ Rodas3 (Sandu, Verwer, Blom, Spee, Carmichael & Potra 1997, Atmos. Environ. 31:2
 accurate and L-stable (γ = 1/2), three evaluations of f and four tridiagonal solves per step:
 
 * each run has its own step-size control (a stiff run does not slow the others); the local
-  error is the last stage K4 (max norm, ``atol + rtol·|h|``), the next step
-  ``0.8·err^(−1/3)`` times the last (0.2× to 5×); the first step is ``0.01·‖y‖/‖f‖`` in that
-  norm (Hairer, Nørsett & Wanner 1993, *Solving ODEs I*, §II.4);
+  error is the last stage K4, in the max norm against ``atol + rtol·R`` with ``R`` the
+  relief ``max_j |h_j − h0|`` at either end of the step (a tolerance relative to the pile,
+  not to the layer it rests on: a thin relief on a thick layer keeps its relative accuracy),
+  the next step ``0.8·err^(−1/3)`` times the last (0.2× to 5×); the first step is
+  ``0.01·R/‖f‖`` in that norm (after Hairer, Nørsett & Wanner 1993, *Solving ODEs I*,
+  §II.4);
 * ``W = I − γ·Δt·J`` is tridiagonal and factorised once per step (Thomas algorithm, the
   factors prepared so that each solve is one multiply-add per node and pass; a zero or
   non-finite pivot rejects the step); ``J`` takes φ and φ′ from the evaluation of f at the
@@ -245,15 +248,18 @@ def _attempt(y, t, step, kmob, g0, gd0, e0, a_edge, h_edge, inv_dr, par, law, g_
         rhs[j] = kf * u[j] + inv * (_C41 * k1[j] + _C42 * k2[j] + _C43 * k3[j])
     kq4 = hg * (-_TWO_PI * kf * e + inv * (_C41 * kq1 + _C42 * kq2 + _C43 * kq3)) \
         + c_edge * _solve(cp, ps, m, rhs, k4)
-    norm = 0.0
+    err = 0.0
+    relief = 0.0
     verdict = _ACCEPT
     for j in range(n):
         y_new[j] = ys[j] + k4[j]
-        v = abs(k4[j]) / (atol + rtol * max(abs(y[j]), abs(y_new[j])))
-        if not (math.isfinite(v) and math.isfinite(y_new[j])) or y_new[j] < -atol:
+        err = max(err, abs(k4[j]))
+        relief = max(relief, abs(y[j] - h_edge), abs(y_new[j] - h_edge))
+        if not math.isfinite(y_new[j]) or y_new[j] < -atol:
             verdict = _INVALID  # non-finite, or a height below −atol: halve the step
-        elif v > norm:
-            norm = v
+    norm = err / (atol + rtol * relief)
+    if not math.isfinite(norm):
+        verdict = _INVALID
     if verdict == _ACCEPT and norm > 1.0:
         verdict = _TOO_LARGE
     return verdict, norm, 2.0 * kq1 + kq3 + kq4, g1, gd1
@@ -308,13 +314,13 @@ def _integrate_run(y0, h_edge, dr, kmob, mu, s_jam, delta, law, t_out, g_t, g_v,
     e0 = _rhs(y, h_edge, inv_dr, w[_RF], w[_IVOL], par, law, w[_U0], w[_P], w[_DP])
     stats[2] += 1
     # first step (Hairer, Nørsett & Wanner 1993, II.4): 0.01·‖y‖/‖f‖ in the error norm
-    fmax, ymax = 0.0, 0.0
+    fmax, relief = 0.0, 0.0
     for j in range(n):
-        sc = atol + rtol * abs(y[j])
-        fmax = max(fmax, abs(kmob * g0 * w[_U0, j]) / sc)
-        ymax = max(ymax, abs(y[j]) / sc)
-    step = min(max(0.01 * max(ymax, 1.0) / fmax if fmax > 0 else t_end - t, 1e-12),
-               t_end - t)
+        fmax = max(fmax, abs(kmob * g0 * w[_U0, j]))
+        relief = max(relief, abs(y[j] - h_edge))
+    sc = atol + rtol * relief
+    step = min(max(0.01 * max(relief / sc, 1.0) / (fmax / sc) if fmax > 0 else t_end - t,
+                   1e-12), t_end - t)
     k_out = 1
     a_edge, steep = 0.0, False
     fresh = False  # whether the Jacobian in w is that of the current y
@@ -346,11 +352,12 @@ def _integrate_run(y0, h_edge, dr, kmob, mu, s_jam, delta, law, t_out, g_t, g_v,
                 # y_new at the midpoint), which also flags stiff components that decay
                 # within the step, where no cubic can follow them.
                 f0, f1 = kmob * g0, kmob * g1
-                dnorm = 0.0
+                defect, relief = 0.0, 0.0
                 for j in range(n):
-                    d = 0.25 * abs(w[_YNEW, j] - y[j] - 0.5 * step * (
-                        f0 * w[_UOLD, j] + f1 * w[_U0, j]))
-                    dnorm = max(dnorm, d / (atol + rtol * max(abs(y[j]), abs(w[_YNEW, j]))))
+                    defect = max(defect, abs(w[_YNEW, j] - y[j] - 0.5 * step * (
+                        f0 * w[_UOLD, j] + f1 * w[_U0, j])))
+                    relief = max(relief, abs(y[j] - h_edge), abs(w[_YNEW, j] - h_edge))
+                dnorm = 0.25 * defect / (atol + rtol * relief)
                 if dnorm > 1.0:
                     w[_U0, :] = w[_UOLD]  # y stays: so do its f and its Jacobian
                     stats[1] += 1

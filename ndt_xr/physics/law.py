@@ -111,10 +111,14 @@ def bare_phi(x: float, mu: float) -> tuple[float, float]:
 
     ``u = x/μ``; finite (and wrong-signed) beyond ``|x| = μ``: callers continue the law
     before that (:func:`transport`) or refuse it (:func:`phi_scalar` with ``delta = 0``).
+    Evaluated through ``q = 1/(1 − u²) = μ²/((μ − x)(μ + x))`` as ``φ = x·q`` and
+    ``φ′ = q(2q − 1)`` (``(1 + u²)q² = q² + (q − 1)q``): one division (the kernel evaluates
+    this for every face three times a step), exact at ``x = 0``, and the difference
+    ``μ − x`` is exact near the singularity, where ``1 − u²`` loses digits to the rounding
+    of ``u²`` (relative error 6e-9 at ``x = μ(1 − 1e-8)`` before; 7e-16 now).
     """
-    u2 = (x / mu) * (x / mu)
-    inv = 1.0 / (1.0 - u2)
-    return x * inv, (1.0 + u2) * inv * inv
+    q = (mu * mu) / ((mu - x) * (mu + x))
+    return x * q, q * (2.0 * q - 1.0)
 
 
 @njit(cache=True)
