@@ -226,7 +226,8 @@ def campaign_timing(path: Path) -> dict:
         TIMING_ROUNDS))
     assert QH_BOOTSTRAP == int(ndt_xr.analyze(ds.isel(run=[0]), method="qh",
                                               details=True)["n_bootstrap"][0])
-    sim = ndt_xr.analyze(ds, method="simulation", details=True)
+    # with the q/h bootstrap, so that both q/h intervals (bootstrap and jackknife) are there
+    sim = ndt_xr.analyze(ds, method="simulation", qh_bootstrap=QH_BOOTSTRAP, details=True)
     ct = ds["c_true"].values
     half_sim = sim["c_ci_high"].values - sim["c"].values
     jk = (sim["c_qh_ci_high_jackknife"].values - sim["c_qh_ci_low_jackknife"].values) / 2
@@ -287,16 +288,24 @@ NOTES = """## How the simulation fit works
   `free_h0` add one companion solve per free parameter (μ moved at fixed K), iterated up
   to four times.
 * **The noisy first profile.**  The simulator starts from the measured first profile, so
-  its noise is an error shared by every later time.  It does not bias c measurably (see
+  its error is shared by every later time.  It does not bias c measurably (see
   the table) but it is often the largest part of the uncertainty: ignoring it
   (`initial_modes=0`) the interval covers only {ablation} in the cell {ablation_cell}.
   In a prototype, smoothing the first profile (a GCV smoothing spline) left the
   spread of c unchanged: the low-wavenumber part of the noise, which the relaxation does
   not erase, survives any smoother.  It is therefore propagated: three companion solves
   from the profile plus 0.05 mm × each of the three smoothest modes cos((k − ½)πr/r0)
-  give the response of c to those modes, scaled by the residual variance
-  (`c_stderr_initial`).  The pattern those modes leave in the residuals is removed
-  before the HAC step, which would otherwise count it a second time.
+  give the response of c to those modes (`c_stderr_initial`).  The first profile's
+  error is taken to be like any later profile's: its covariance in those modes is that
+  of the whole residual profiles of the later times
+  (`ndt_xr.analysis.simulation_interval.profile_covariance`), the expectation of
+  resampling a whole residual profile as the first profile's error, linearised.  White
+  noise of variance σ² gives σ² on each mode, as the former term (the residual variance)
+  did; an error correlated along r (a profiler's baseline wander) enters at its real size
+  and shape, so the interval still covers under it (the model-check study, below: 93–96 %
+  of the runs; 45–87 % with the former white-noise term on runs of the same kind).  The
+  pattern those modes leave in the residuals is removed before the HAC step, which would
+  otherwise count it a second time.
 * **Correlated residuals.**  Newey–West (Bartlett, lag ⌊4(n/100)^(2/9)⌋ = 4 here) over the
   measured times of the per-time scores (`c_stderr_noise`).
 * **Numerics.**  A refit on the unperturbed "fast" companion gives c_fast; |c − c_fast|/2

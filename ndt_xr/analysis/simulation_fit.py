@@ -11,7 +11,9 @@ companion solves).
 measured times (Bartlett kernel, lag ⌊4·(n/100)^(2/9)⌋) of the per-time scores
 JᵀΔh, for residuals correlated in time, and (ii) the propagated noise of the measured
 first profile, which starts every prediction: the response of the fit to the
-``INITIAL_MODES`` smoothest modes of the profile, scaled by the residual variance.  The
+``INITIAL_MODES`` smoothest modes of the profile, scaled by the covariance in those
+modes of the whole residual profiles of the later times (the first profile's error taken
+to be like theirs, white or correlated along r).  The
 95 % interval's half width is Student's t quantile × stderr in quadrature with the
 numerical bound |c − c_fast|/2 (on noise-free runs 2·|c − c_fine| from a finer solve,
 :func:`ndt_xr.analysis.simulation_interval.refined_bound`).

@@ -6,11 +6,17 @@
   the first-profile mode responses is removed first (:func:`without_modes`): the mode
   term below carries it.
 * **The first profile.**  Every prediction starts from the measured first profile, so
-  its noise is an error shared by all later times that no residual-based estimate sees.
-  Its low-wavenumber part (the part the relaxation does not smooth away) is propagated
+  its error is shared by all later times and no residual-based estimate sees it.  Its
+  low-wavenumber part (the part the relaxation does not smooth away) is propagated
   linearly: companion solves from the profile plus ``MODE_AMPLITUDE_MM`` × each of
-  ``INITIAL_MODES`` smooth modes give the responses G_k; with δθ_k = (JᵀJ)⁻¹JᵀG_k the
-  white noise of variance σ̂² (the residual variance) adds σ̂²·Σ_k δθ_k δθ_kᵀ.
+  ``INITIAL_MODES`` smooth modes b_k give the responses G_k and the shifts
+  δθ_k = (JᵀJ)⁻¹JᵀG_k.  The first profile's error is taken to be like any later
+  profile's: its covariance in the mode basis, Σ_a, is that of the whole residual
+  profiles e_t of the later times, a_t = Bᵀe_t (:func:`profile_covariance`), and the term
+  is Σ_kl δθ_k (Σ_a)_kl δθ_lᵀ.  This is the expectation of resampling a whole residual
+  profile as the first profile's error, linearised: a smooth error on every profile (a
+  profiler's baseline wander) enters at its real size and spatial correlation, and white
+  noise of variance σ² gives Σ_a = σ²·I, the white-noise term σ²·Σ_k δθ_k δθ_kᵀ.
 * **Numerics.**  A refit on the unperturbed companion (the ``"fast"`` preset) gives
   c_fast; ``NUMERICAL_FRACTION``·|c − c_fast| bounds the numerical error of c, except
   where the noise is so small that the numerics matter: there a finer companion does
@@ -71,6 +77,28 @@ def cosine_modes(r: NDArray, r0: float, m: int) -> NDArray:
     out = np.zeros((m, r.size))
     out[:, inside] = q.T
     return out
+
+
+def profile_covariance(res: NDArray, mask: NDArray, basis: NDArray,
+                       dof_factor: NDArray) -> NDArray:
+    """Covariance (run, mode, mode) of whole residual profiles in the mode basis [mm²].
+
+    ``res`` (run, time, r) are the residuals, ``mask`` where samples exist, ``basis``
+    (mode, r) orthonormal over the samples inside the disk (:func:`cosine_modes`).  The
+    profiles after the first (the first is the initial condition: its residual is zero)
+    are projected, a_t = Bᵀe_t, with missing samples as zeros and the projection scaled
+    by (samples inside)/(samples seen) at that time; the result is the mean of a_t a_tᵀ
+    over the times seen, times ``dof_factor`` (run,): the residuals' lost degrees of
+    freedom, n/(n − p).  Uncentred: a mean error pattern shared by the profiles counts.
+    """
+    later = mask.copy()
+    later[:, 0] = False
+    inside = basis.any(axis=0)
+    seen = later[:, :, inside].sum(axis=2)
+    scale = np.where(seen > 0, inside.sum() / np.maximum(seen, 1), 0.0)
+    a = np.einsum("ntr,mr->ntm", np.where(later, res, 0.0), basis) * scale[..., None]
+    times = np.maximum((seen > 0).sum(axis=1), 1)
+    return np.einsum("ntm,ntl->nml", a, a) * (dof_factor / times)[:, None, None]
 
 
 def newey_west(scores: NDArray, lag: int) -> NDArray:
@@ -206,7 +234,6 @@ def uncertainty(state, h_obs, h_init, params, free, t, td, mask, modes, lag):
         out["n_simulations"] += k
     with np.errstate(invalid="ignore", divide="ignore"):
         sig2_raw = np.sum(res**2, axis=(1, 2)) / (n_used - p)
-        sig2 = np.sum(clean**2, axis=(1, 2)) / (n_used - n_par)
         small = (n_times / np.maximum(n_times - p, 1))[:, None, None]
     scores = np.einsum("nptr,ntr->npt", jac, clean)
     cov = inv @ newey_west(scores, lag) @ inv * small
@@ -216,7 +243,11 @@ def uncertainty(state, h_obs, h_init, params, free, t, td, mask, modes, lag):
     out["c_stderr_initial"] = np.full(n_used.shape, np.nan)
     out["c_numerical"] = np.zeros(n_used.shape)
     if modes > 0:
-        cov_ic = sig2[:, None, None] * np.einsum("nmp,nmq->npq", shift, shift)
+        # the first profile's error, distributed like the later profiles' (whole profiles)
+        sigma_a = profile_covariance(clean, mask, cosine_modes(params["r"], params["r0"],
+                                                               modes),
+                                     n_used / np.maximum(n_used - n_par, 1))
+        cov_ic = np.einsum("nkp,nkl,nlq->npq", shift, sigma_a, shift)
         cov = cov + cov_ic
         out["c_stderr_initial"] = np.sqrt(np.einsum("np,npq,nq->n", grad, cov_ic, grad))
         c_last = _c_of(state, state["alpha"], state["dtheta"], free)
