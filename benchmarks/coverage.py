@@ -312,8 +312,8 @@ NOTES = """## How the simulation fit works
   bounds the numerical error (`c_numerical`) and joins the interval in quadrature.  That
   bound assumes the fast error is at least three times the default's, which failed on a
   noise-free slow run (same-sign errors; the cubic Hermite interpolation in time adds
-  ~3e-6·c that both share).  So where the statistical half width is below 10 × the
-  preset's rtol × c (noise-free data), a finer companion (half the node spacing, a tenth
+  ~3e-6·c that both share).  So where the statistical half width is below 4 × the
+  preset's rtol × c (2e-4·c: noise-free data), a finer companion (half the node spacing, a tenth
   of the tolerances, twice the dense times, as the simulator's own error estimate) gives
   c_fine and the bound is 2·|c − c_fine|: one more solve on such runs only.
 * **Cost.**  One default solve, one fast companion and three mode companions (the

@@ -51,6 +51,15 @@ DETAILS = (
 #: Explicit merge arguments: xarray's defaults are changing (no FutureWarning, same result).
 _MERGE = {"compat": "no_conflicts", "join": "outer"}
 
+#: An eager campaign whose heights exceed this many bytes is analysed in blocks of runs of
+#: at most this size (64 runs of the bundled campaign's 65 kB), through the same code as a
+#: campaign chunked along ``run`` and computed block after block (dask's synchronous
+#: scheduler): the analysis's temporaries, ~25× a run's heights while its solves and fits
+#: run, then exist for one block at a time.  Measured on 2,000 such runs (131 MB): peak
+#: memory 26.5× the data in one block, 3.0× in blocks of 64 runs (4.8× in blocks of 128),
+#: at 1.1× the wall time; the results are identical (the analysis is invariant to chunks).
+EAGER_BLOCK_BYTES = 4 * 2**20
+
 # --------------------------------------------------------------------------- fits
 
 
@@ -376,6 +385,14 @@ def analyze(ds: xr.Dataset, points: Sequence[float] | None = None,
     if qh_bootstrap is None:
         qh_bootstrap = DEFAULT_REPLICATES if method == "qh" else 0
     qh_bootstrap = check_replicates(qh_bootstrap, c)
+    block = _eager_block(c)
+    if block:  # a large eager campaign: one block of runs at a time (EAGER_BLOCK_BYTES)
+        out = analyze(c.chunk({"run": block}), points, window, bins, s_jam=s_jam,
+                      free_mu=free_mu, flux_method=flux_method, method=method,
+                      free_h0=free_h0, qh_bootstrap=qh_bootstrap, details=True,
+                      **simulation_options).compute(scheduler="synchronous")
+        warn_misfit(out)
+        return out if details else without_details(out)
     kin = kinematics_canonical(c, points, window, bins, flux_method)
     fit = fit_c(kin, s_jam=s_jam, free_mu=free_mu and method == "qh")
     if qh_bootstrap:
@@ -406,6 +423,15 @@ def analyze(ds: xr.Dataset, points: Sequence[float] | None = None,
     out["c"].attrs["method"] = out.attrs.get("method", method)
     warn_misfit(out)  # eager results only; a lazy one carries the flag
     return out if details else without_details(out)
+
+
+def _eager_block(c: xr.Dataset) -> int:
+    """Runs per block for an eager campaign larger than :data:`EAGER_BLOCK_BYTES`, else 0."""
+    h = c["h"]
+    if h.chunks is not None or h.nbytes <= EAGER_BLOCK_BYTES:
+        return 0
+    per_run = h.nbytes / c.sizes["run"]
+    return max(1, int(EAGER_BLOCK_BYTES // per_run))
 
 
 def without_details(result: xr.Dataset) -> xr.Dataset:

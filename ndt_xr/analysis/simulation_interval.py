@@ -55,11 +55,13 @@ NUMERICAL_FRACTION = 0.5
 #: That holds on most runs, not all (errors of the same sign: on a noise-free slow run
 #: the fast error was half the default's, and the time interpolation adds an error the
 #: fast companion shares).  The error of c scales with the preset's relative tolerance:
-#: on the coverage study's noise-free cells it was at most 2.5·rtol·c (default preset).
-#: Where the statistical half width is below ``REFINE_FACTOR``·rtol·c, the numerics may
-#: be a quarter of it or more, and a finer companion bounds them instead
+#: on the coverage study's noise-free cells it was at most 1.2·rtol·c (6e-5·c at the
+#: default preset, rtol 5e-5 with the error relative to the relief; 2.5·rtol·c = 5e-5·c
+#: at the former rtol 2e-5 relative to h).  Where the statistical half width is below
+#: ``REFINE_FACTOR``·rtol·c (2e-4·c, as before the preset changed), the numerics may be
+#: a third of it or more, and a finer companion bounds them instead
 #: (:func:`refined_bound`); elsewhere (noisy data) the coarse bound stays.
-REFINE_FACTOR = 10.0
+REFINE_FACTOR = 4.0
 
 
 def cosine_modes(r: NDArray, r0: float, m: int) -> NDArray:
