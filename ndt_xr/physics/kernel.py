@@ -313,7 +313,8 @@ def _integrate_run(y0, h_edge, dr, kmob, mu, s_jam, delta, law, t_out, g_t, g_v,
     g0, gd0 = _modulation(t, g_t, g_v) if modulated else (1.0, 0.0)
     e0 = _rhs(y, h_edge, inv_dr, w[_RF], w[_IVOL], par, law, w[_U0], w[_P], w[_DP])
     stats[2] += 1
-    # first step (Hairer, Nørsett & Wanner 1993, II.4): 0.01·‖y‖/‖f‖ in the error norm
+    # first step: 0.01·R/‖f‖, the time in which the relief would change by 1 % (after
+    # Hairer, Nørsett & Wanner 1993, II.4, with the relief for ‖y‖)
     fmax, relief = 0.0, 0.0
     for j in range(n):
         fmax = max(fmax, abs(kmob * g0 * w[_U0, j]))
