@@ -20,15 +20,22 @@ from ndt_xr.analysis import fit as fit_module
 
 @pytest.fixture(scope="module")
 def campaign():
-    return ndt_xr.open_profiles(ndt_xr.example_data("campaign.nc")).load().isel(
+    """20 bundled runs; run 7's frames reversed (a growing pile: the model check warns)."""
+    ds = ndt_xr.open_profiles(ndt_xr.example_data("campaign.nc")).load().isel(
         run=slice(0, 20))
+    h = ds["h"].values.copy()
+    h[7] = h[7, ::-1]
+    return ds.assign(h=ds["h"].copy(data=h))
 
 
 def _analyze(ds, **options):
+    """The analysis and the package's own warnings (at the declared minimum versions dask
+    adds a FutureWarning of its own to any chunked analysis: not ours to compare)."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         out = ndt_xr.analyze(ds, **options)
-    return out, sorted(str(w.message) for w in caught)
+    return out, sorted(str(w.message) for w in caught
+                       if issubclass(w.category, ndt_xr.NDTWarning))
 
 
 @pytest.mark.parametrize("options", [{}, {"method": "qh", "qh_bootstrap": 4},
@@ -42,6 +49,7 @@ def test_blocks_of_runs_give_the_one_block_result(campaign, monkeypatch, options
     assert all(v.chunks is None for v in blocked.variables.values())  # an eager result
     xr.testing.assert_identical(blocked, whole)
     assert blocked_warnings == whole_warnings
+    assert any(w.startswith("run ") and "does not describe" in w for w in whole_warnings)
 
 
 def test_small_and_lazy_campaigns_are_not_split(campaign):
