@@ -47,7 +47,15 @@ def test_blocks_of_runs_give_the_one_block_result(campaign, monkeypatch, options
     assert fit_module._eager_block(campaign) == 6
     blocked, blocked_warnings = _analyze(campaign, **options)
     assert all(v.chunks is None for v in blocked.variables.values())  # an eager result
-    xr.testing.assert_identical(blocked, whole)
+    # per run: identical; reductions over the runs (the condition and overall levels) to
+    # their summation order (docs/campaigns.md: a last-bit difference, seen at the declared
+    # minimum versions in overall_c_std)
+    runs = [name for name, v in whole.variables.items() if "run" in v.dims]
+    xr.testing.assert_identical(blocked[runs], whole[runs])
+    xr.testing.assert_allclose(blocked, whole, rtol=1e-12, atol=0.0)
+    assert blocked.attrs == whole.attrs
+    assert {k: v.attrs for k, v in blocked.variables.items()} == {
+        k: v.attrs for k, v in whole.variables.items()}
     assert blocked_warnings == whole_warnings
     assert any(w.startswith("run ") and "does not describe" in w for w in whole_warnings)
 
