@@ -205,8 +205,9 @@ def _attempt(y, t, step, kmob, g0, gd0, e0, a_edge, h_edge, inv_dr, par, law, g_
              modulated, rtol, atol, w):
     """Try one Rodas3 step from ``(t, y)`` with the Jacobian already in ``w``.
 
-    Returns ``(verdict, error norm, Δq of the outflow over the step, g and g′ at the step's
-    end)``; the new state is left in ``w[_YNEW]``.
+    Returns ``(verdict, error norm, error scale atol + rtol·R [mm] with R the relief at
+    either end of the step, Δq of the outflow over the step, g and g′ at the step's end)``;
+    the new state is left in ``w[_YNEW]``.
     """
     n = y.size
     cp, ps, m = w[_CP], w[_PS], w[_M]
@@ -217,7 +218,7 @@ def _attempt(y, t, step, kmob, g0, gd0, e0, a_edge, h_edge, inv_dr, par, law, g_
     hg = _GAMMA * step  # γΔt
     gam = hg * kg  # W = I − γΔt·J = I − gam·J1
     if not _factor(w[_LOW], w[_DIAG], w[_UP], gam, hg, cp, ps, m):
-        return _INVALID, math.inf, 0.0, 0.0, 0.0
+        return _INVALID, math.inf, atol, 0.0, 0.0, 0.0
     ft = kmob * gd0  # ∂f/∂t = K·g′·u
     inv = 1.0 / step
     c_edge = -_TWO_PI * gam * a_edge  # q-row of the augmented W⁻¹: K^q += c_edge·K[n−1]
@@ -257,12 +258,13 @@ def _attempt(y, t, step, kmob, g0, gd0, e0, a_edge, h_edge, inv_dr, par, law, g_
         relief = max(relief, abs(y[j] - h_edge), abs(y_new[j] - h_edge))
         if not math.isfinite(y_new[j]) or y_new[j] < -atol:
             verdict = _INVALID  # non-finite, or a height below −atol: halve the step
-    norm = err / (atol + rtol * relief)
+    err_scale = atol + rtol * relief
+    norm = err / err_scale
     if not math.isfinite(norm):
         verdict = _INVALID
     if verdict == _ACCEPT and norm > 1.0:
         verdict = _TOO_LARGE
-    return verdict, norm, 2.0 * kq1 + kq3 + kq4, g1, gd1
+    return verdict, norm, err_scale, 2.0 * kq1 + kq3 + kq4, g1, gd1
 
 
 @njit(cache=True, fastmath=_FAST)
@@ -334,7 +336,7 @@ def _integrate_run(y0, h_edge, dr, kmob, mu, s_jam, delta, law, t_out, g_t, g_v,
                                            w[_P], w[_DP], w[_LOW], w[_DIAG], w[_UP])
             stats[3] += 1
             fresh = True
-        verdict, norm, dq, g1, gd1 = _attempt(
+        verdict, norm, err_scale, dq, g1, gd1 = _attempt(
             y, t, step, kmob, g0, gd0, e0, a_edge, h_edge, inv_dr, par, law, g_t, g_v,
             modulated, rtol, atol, w)
         stats[2] += 2
@@ -353,12 +355,11 @@ def _integrate_run(y0, h_edge, dr, kmob, mu, s_jam, delta, law, t_out, g_t, g_v,
                 # y_new at the midpoint), which also flags stiff components that decay
                 # within the step, where no cubic can follow them.
                 f0, f1 = kmob * g0, kmob * g1
-                defect, relief = 0.0, 0.0
+                defect = 0.0
                 for j in range(n):
                     defect = max(defect, abs(w[_YNEW, j] - y[j] - 0.5 * step * (
                         f0 * w[_UOLD, j] + f1 * w[_U0, j])))
-                    relief = max(relief, abs(y[j] - h_edge), abs(w[_YNEW, j] - h_edge))
-                dnorm = 0.25 * defect / (atol + rtol * relief)
+                dnorm = 0.25 * defect / err_scale  # the step's own error scale
                 if dnorm > 1.0:
                     w[_U0, :] = w[_UOLD]  # y stays: so do its f and its Jacobian
                     stats[1] += 1
