@@ -13,7 +13,7 @@ import xarray as xr
 from ..choices import DEFAULT_FIT_METHOD
 from ..choices import FIT_METHODS as METHODS
 from ..data.io import require_runs
-from ..data.schema import canonical
+from ..data.schema import canonical, mark_canonical
 from ..errors import NDTWarning, ParameterError, ProfileSchemaError
 from ..physics.law import phi
 from ..physics.preflight import check_number
@@ -387,7 +387,8 @@ def analyze(ds: xr.Dataset, points: Sequence[float] | None = None,
     qh_bootstrap = check_replicates(qh_bootstrap, c)
     block = _eager_block(c)
     if block:  # a large eager campaign: one block of runs at a time (EAGER_BLOCK_BYTES)
-        out = analyze(c.chunk({"run": block}), points, window, bins, s_jam=s_jam,
+        # the blocks hold c's validated values: registered, not validated a second time
+        out = analyze(mark_canonical(c.chunk({"run": block})), points, window, bins, s_jam=s_jam,
                       free_mu=free_mu, flux_method=flux_method, method=method,
                       free_h0=free_h0, qh_bootstrap=qh_bootstrap, details=True,
                       **simulation_options).compute(scheduler="synchronous")
