@@ -39,6 +39,16 @@ def machine() -> str:
             f"ndt-xr {ndt_xr.__version__}")
 
 
+def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """Wilson score 95 % interval of a binomial proportion k/n (Wilson 1927)."""
+    if n == 0:
+        return float("nan"), float("nan")
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return float(max(0.0, centre - half)), float(min(1.0, centre + half))
+
+
 def timed(fn: Callable[[], object], repeat: int = 1) -> tuple[object, float]:
     """Return (result of the last call, best wall time over ``repeat`` calls in s)."""
     best = np.inf

@@ -40,7 +40,7 @@ import numpy as np
 
 _HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(_HERE))
-from _common import DOCS, machine, write_generated
+from _common import DOCS, machine, wilson, write_generated
 
 # This file is named like the coverage.py package, which numba imports: drop its folder
 # from the path so that `import coverage` finds the package, not this script.
@@ -64,16 +64,6 @@ TIMING_ROUNDS = 5
 TARGETS = {"cover": (0.90, 0.98), "time_ratio": 5.0}
 LEVELS = ("run", "condition", "overall")
 METHODS = (("qh", "q/h (bias-corrected bootstrap)"), ("sim", "simulation fit (the default)"))
-
-
-def wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
-    """Wilson score 95 % interval of a binomial proportion k/n (Wilson 1927)."""
-    if n == 0:
-        return float("nan"), float("nan")
-    p = k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return float(max(0.0, centre - half)), float(min(1.0, centre + half))
 
 
 def like(amplitude: float, frequency: float, n: int, t_end: float = 5.0):

@@ -36,7 +36,7 @@ import numpy as np
 
 _HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(_HERE))
-from _common import machine
+from _common import machine, wilson
 
 # The folder holds coverage.py, named like the package numba imports: drop it from the
 # path so that `import coverage` finds the package.
@@ -92,15 +92,6 @@ def clopper_pearson(k: int, n: int) -> tuple[float, float]:
     lo = 0.0 if k == 0 else float(beta.ppf(0.025, k, n - k + 1))
     hi = 1.0 if k == n else float(beta.ppf(0.975, k + 1, n - k))
     return lo, hi
-
-
-def wilson(k: int, n: int) -> tuple[float, float]:
-    """Wilson 95 % interval of a proportion k/n."""
-    z = 1.959963984540054
-    p = k / n
-    mid = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return float(mid - half), float(mid + half)
 
 
 def covered(ds, **options) -> int:
