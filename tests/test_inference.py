@@ -56,8 +56,8 @@ def test_simulation_fit_recovers_known_c_within_its_interval(scene, sim_fit):
     # the interval is informative: well under 1 % of c on these runs
     assert np.all((hi - lo) / c_true < 0.01)
     np.testing.assert_allclose(sim_fit["residual_rms"].values, SIGMA, rtol=0.1)
-    # one main solve, the fast companion and its initial-profile modes
-    assert np.all(sim_fit["n_simulations"].values == 2 + simulation_interval.INITIAL_MODES)
+    # one main solve, the fast companion, its initial-profile modes and the gain companion
+    assert np.all(sim_fit["n_simulations"].values == 3 + simulation_interval.INITIAL_MODES)
     # the robust stderr is the HAC part and the first profile's noise in quadrature
     np.testing.assert_allclose(sim_fit["c_stderr_robust"].values, np.hypot(
         sim_fit["c_stderr_noise"].values, sim_fit["c_stderr_initial"].values), rtol=1e-9)
@@ -195,7 +195,7 @@ def test_cli_method_simulation_json(scene, tmp_path):
     doc = json.loads(res.stdout)
     run = doc["runs"][0]
     assert run["c_ci_low"] <= run["c"] <= run["c_ci_high"]
-    assert run["n_simulations"] == 2 + simulation_interval.INITIAL_MODES and "c_qh" in run
+    assert run["n_simulations"] == 3 + simulation_interval.INITIAL_MODES and "c_qh" in run
     assert doc["analysis"]["method"] == "simulation"
     assert "c_mean_ci_low" in doc["conditions"][0]
     bad = CliRunner().invoke(app, ["analyze", str(path), "--method", "qh", "--free-h0"])

@@ -106,7 +106,8 @@ def test_noise_free_simulation_interval_covers_the_truth(slow_exact):
     fit = fit_simulation(ds)
     lo, hi = float(fit["c_ci_low"][0]), float(fit["c_ci_high"][0])
     assert lo <= c_true <= hi, (lo, float(fit["c"][0]), hi)
-    assert int(fit["n_simulations"][0]) == 3 + simulation_interval.INITIAL_MODES  # + fine companion
+    # main, fast, modes, gain companions + the fine companion
+    assert int(fit["n_simulations"][0]) == 4 + simulation_interval.INITIAL_MODES
     assert (hi - lo) / c_true < 1e-3  # still a tight interval
 
 
@@ -116,7 +117,7 @@ def test_noisy_runs_keep_the_coarse_numerical_bound():
     ds = _noise_free([0.04, 0.4], [200.0, 50.0], 0.068, accuracy="default")
     ds["h"] = ds["h"] + np.random.default_rng(5).normal(0.0, 0.02, ds["h"].shape)
     fit = fit_simulation(ds)
-    assert np.all(fit["n_simulations"].values == 2 + simulation_interval.INITIAL_MODES)
+    assert np.all(fit["n_simulations"].values == 3 + simulation_interval.INITIAL_MODES)
 
 
 def test_qh_bootstrap_interval_covers_the_noise_free_truth(slow_exact):

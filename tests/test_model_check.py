@@ -96,6 +96,67 @@ def test_gain_sensitivity_matches_a_refit(truth):
     assert float(gain["c_check"][0]) == pytest.approx(predicted, rel=0.02)
 
 
+def _default(ds):
+    """The default analysis (the simulation fit, its model check from the same fit)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ndt_xr.NDTWarning)
+        return ndt_xr.analyze(ds, details=True)
+
+
+@pytest.mark.parametrize("kind", ["bump", "gain", "growing", "flat"])
+def test_default_analysis_flags_each_failure_class(truth, kind):
+    """Regression: the default analysis checked its runs by a second, separate fit that
+    started from the simulation fit's c; where that fit had failed (pure noise on a flat
+    bed: no relaxation to fit) the run was left unchecked and not flagged.  The check
+    now reads the simulation fit's own residuals, and a failed fit flags the run."""
+    out = _default(_run(truth, kind))
+    assert bool(out["model_misfit"][0]), {k: float(out[k][0]) for k in mc.STATS}
+
+
+@pytest.mark.parametrize("kind", ["white", "bump"])
+def test_default_analysis_diagnostics_match_the_separate_check(truth, kind):
+    """The simulation fit's residuals give the diagnostics the check's own fit gives
+    (the two fits differ by the solver's error only)."""
+    ds = _run(truth, kind, sigma=0.03 if kind == "white" else 0.01)
+    out = _default(ds)
+    alone = mc.model_check(ds, out["c"])
+    for name in ("fit_sigma", "fit_chi", "fit_rel_stderr", "fit_signal", "c_check"):
+        assert float(out[name][0]) == pytest.approx(float(alone[name][0]), rel=1e-3), name
+    for name in ("fit_rho_r", "fit_rho_t"):
+        assert float(out[name][0]) == pytest.approx(float(alone[name][0]), abs=1e-3), name
+    assert bool(out["model_misfit"][0]) == bool(alone["model_misfit"][0]) == (kind == "bump")
+
+
+def test_default_gain_sensitivity_matches_a_refit(truth):
+    """The default analysis's d ln c / d ln(scale) (a linearised refit from one companion
+    solve) predicts the c it reports for the 5 % gain-error run to first order."""
+    white = _default(_run(truth, "white", sigma=0.0))
+    gain = _default(_run(truth, "gain", sigma=0.0))
+    slope = float(white["c_gain_sensitivity"][0])
+    assert slope < -0.5
+    predicted = float(white["c"][0]) * (1.0 + 0.05 * slope)
+    assert float(gain["c"][0]) == pytest.approx(predicted, rel=0.02)
+    # and the check's own forward difference (a separate pair of fits) agrees
+    alone = _check(_run(truth, "white", sigma=0.0))
+    assert slope == pytest.approx(float(alone["c_gain_sensitivity"][0]), rel=0.05)
+
+
+def test_qh_gain_sensitivity_is_that_of_the_qh_fit(truth):
+    """Regression: with the bootstrap, the q/h gain sensitivity divided the paper q/h c of
+    the scaled heights by the bias-corrected c of the data, so it carried the bias
+    correction over 1 % (+31 instead of about −4 on slow noisy runs).  It is the q/h
+    fit's own response to a scale, with or without the bootstrap."""
+    ds = _run(truth, "white", sigma=0.03, seed=3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ndt_xr.NDTWarning)
+        boot = ndt_xr.analyze(ds, method="qh", qh_bootstrap=4, details=True)
+        lean = ndt_xr.analyze(ds, method="qh", qh_bootstrap=0)
+    assert float(boot["c"][0]) != float(boot["c_paper"][0])  # the bootstrap moved c
+    np.testing.assert_allclose(boot["c_gain_sensitivity"], lean["c_gain_sensitivity"],
+                               rtol=1e-9)
+    assert -6.0 < float(lean["c_gain_sensitivity"][0]) < -1.0  # −d ln φ / d ln S
+
+
 def test_flags_from_diagnostics():
     chi = np.array([1.0, 1.5, 1.0, 1.0, 1.0, np.nan])
     rho = np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0])

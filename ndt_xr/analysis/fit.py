@@ -400,9 +400,10 @@ def analyze(ds: xr.Dataset, points: Sequence[float] | None = None,
         fit = bootstrap(c, fit, qh_bootstrap, _c_values, points=points, window=window,
                         bins=bins, flux_method=flux_method, s_jam=s_jam)
     if method == "simulation":
+        # the model check comes with it, from the same fit's residuals
         fit = with_simulation_fit(c, fit, free_mu=free_mu, free_h0=free_h0,
                                   **simulation_options)
-        check = model_check(c, fit["c"])
+        check = xr.Dataset()
     else:  # the q/h c's own response to a gain error: the q/h fit of the scaled heights
         scaled = c.copy()
         scaled["h"] = c["h"] * (1.0 + GAIN_STEP)
@@ -410,8 +411,11 @@ def analyze(ds: xr.Dataset, points: Sequence[float] | None = None,
             warnings.simplefilter("ignore", NDTWarning)
             c_scaled = fit_c(kinematics_canonical(scaled, points, window, bins, flux_method),
                              s_jam=s_jam)["c"]
+        # the same estimator on both sides: the paper's q/h c (before the bootstrap's
+        # bias correction, which moves c by a factor, not its response to a scale)
+        c_same = fit["c_paper"] if "c_paper" in fit else fit["c"]
         check = model_check(c, fit["c"],
-                            gain_sensitivity_of=(c_scaled / fit["c"] - 1.0) / GAIN_STEP)
+                            gain_sensitivity_of=(c_scaled / c_same - 1.0) / GAIN_STEP)
     fit = fit.merge(check, **_MERGE)
     out = kin.merge(fit, **_MERGE)
     out["n_samples"] = with_attrs(c["h"].count(("time", "r")), "n_samples", "1",

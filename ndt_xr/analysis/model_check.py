@@ -9,14 +9,18 @@ residuals of its best NDT fit, standardised by a noise level read off the data i
    and a smooth per-profile error cancel in them, a few kinks do not move a median).  It
    is combined in quadrature with :data:`NOISE_FLOOR`, so that noise-free runs are judged
    against the simulator's numerical error, not against zero.
-2. **Best fit.**  One solve per run from its measured first profile at 1.5× its reported
-   c, rescaled in time and fitted by Gauss–Newton (the machinery of the simulation fit,
-   :mod:`ndt_xr.analysis.time_rescaling`, without its interval companions).  The same
-   fit on the heights times (1 + :data:`GAIN_STEP`) gives the gain sensitivity.
-3. **Diagnostics.**  ``fit_chi``: RMS of the residuals over σ̂ (≈ 1 for white noise);
-   ``fit_rho_r`` / ``fit_rho_t``: lag-1 correlation of the residuals along r and along
-   t (≈ 0 for white noise); ``fit_identified``: the relative standard error of c from
-   the fit's Jacobian (large: the data do not show the relaxation the model needs).
+2. **Best fit.**  Under the simulation fit, that fit itself: its residuals and Jacobian
+   (:func:`ndt_xr.analysis.simulation_fit.fit_block` calls :func:`fit_statistics`).
+   Otherwise (:func:`check_block`, for the q/h c) one solve per run from its measured
+   first profile at 1.5× its reported c, rescaled in time and fitted by Gauss–Newton
+   (the machinery of the simulation fit, :mod:`ndt_xr.analysis.time_rescaling`,
+   without its interval companions); on request the same fit on the heights times
+   (1 + :data:`GAIN_STEP`) gives the gain sensitivity.
+3. **Diagnostics** (:func:`fit_statistics`).  ``fit_chi``: RMS of the residuals over σ̂
+   (≈ 1 for white noise); ``fit_rho_r`` / ``fit_rho_t``: lag-1 correlation of the
+   residuals along r and along t (≈ 0 for white noise); ``fit_rel_stderr``: the relative
+   standard error of c from the fit's Jacobian and ``fit_signal``: the fitted change
+   over σ̂ (large, small: the data do not show the relaxation the model needs).
 4. **Flag.**  ``model_misfit`` is true when χ² − 1 exceeds :data:`CHI2_EXCESS_MAX`, or
    the correlated part of the residual variance along r or along t (ρ·χ²) exceeds
    :data:`CORRELATED_MAX` (and 5/√n), or the relaxation is not identified (relative
@@ -84,7 +88,8 @@ _ATTRS = {
                        "(large: no detectable relaxation)"),
     "fit_signal": ("1", "RMS change of the fitted NDT profile since the first time over "
                    "the noise level (small: no detectable relaxation)"),
-    "c_check": ("1", "c of the model check's one-solve NDT fit of h(r, t)"),
+    "c_check": ("1", "c of the NDT fit of h(r, t) whose residuals the model check reads "
+                "(the simulation fit's, or under the q/h method the check's own)"),
     "fit_n": ("1", "number of (time, r) residuals of the model check"),
     "c_gain_sensitivity": ("1", "d ln c / d ln(height scale) of the reported c: a 1 % "
                            "gain error of the heights moves c by this many per cent"),
@@ -115,8 +120,61 @@ def _lag1(res: np.ndarray, mask: np.ndarray, axis: int) -> float:
     return float(np.sum(x * y) / den) if den > 0 else np.nan
 
 
+def fit_statistics(h, first, mask, res, jac_alpha, alpha, sigma, c_check,
+                   gain_sensitivity) -> np.ndarray:
+    """Model-check statistics (run, len(STATS)) of runs from their best NDT fit (numpy).
+
+    The one computation of the diagnostics, whichever fit supplies the residuals: the
+    check's own (:func:`check_block`) or the simulation fit's
+    (:func:`ndt_xr.analysis.simulation_fit.fit_block`).
+
+    Parameters
+    ----------
+    h : ndarray (run, time, r)
+        Measured heights [mm]; NaN marks missing samples.
+    first : ndarray (run, r)
+        The fitted model's initial profile [mm] (the measured first profile, filled).
+    mask : ndarray of bool (run, time, r)
+        The samples of the misfit.
+    res, jac_alpha : ndarray (run, time, r)
+        Residuals h − model [mm] and the model's derivative in α = c/c_sim [mm] at the fit
+        (both zero outside ``mask``).
+    alpha : ndarray (run,)
+        The fitted α.
+    sigma : ndarray (run,)
+        Noise level of the data [mm] (:func:`noise_level`).
+    c_check : ndarray (run,)
+        c of the fit (NaN where it failed).
+    gain_sensitivity : ndarray (run,)
+        d ln c / d ln(height scale) of the reported c.
+
+    Returns
+    -------
+    ndarray (run, 9)
+        In the order of :data:`STATS`.
+    """
+    n = h.shape[0]
+    out = np.full((n, len(STATS)), np.nan)
+    out[:, 0] = sigma
+    noise = np.hypot(sigma, NOISE_FLOOR)
+    for j in range(n):
+        mj = mask[j]
+        rj = np.where(mj, res[j], 0.0)
+        out[j, 1] = np.sqrt(np.sum(rj[mj] ** 2) / mj.sum()) / noise[j]
+        out[j, 2] = _lag1(rj, mj, 1)
+        out[j, 3] = _lag1(rj, mj, 0)
+        info = np.sum(np.where(mj, jac_alpha[j], 0.0) ** 2)
+        out[j, 4] = noise[j] / (alpha[j] * np.sqrt(info)) if info > 0 else np.inf
+        change = np.where(mj, h[j] - rj - first[j][None, :], 0.0)
+        out[j, 5] = np.sqrt(np.sum(change[mj] ** 2) / mj.sum()) / noise[j]
+    out[:, 6] = c_check
+    out[:, 7] = gain_sensitivity
+    out[:, 8] = mask.sum(axis=(1, 2))
+    return out
+
+
 def check_block(h, mu, amplitude, frequency, r0, c_fit, h0=None, *, time, r,
-                accuracy: str = "default") -> np.ndarray:
+                accuracy: str = "default", gain: bool = True) -> np.ndarray:
     """Model-check statistics (run, len(STATS)) of a block of runs (numpy).
 
     Parameters
@@ -132,6 +190,9 @@ def check_block(h, mu, amplitude, frequency, r0, c_fit, h0=None, *, time, r,
         Sample times [s] and radii [mm].
     accuracy : str
         Simulator preset of the check's solves.
+    gain : bool
+        Also fit the heights times (1 + :data:`GAIN_STEP`) for ``c_gain_sensitivity``
+        (False: the caller has its own; the column is then NaN).
 
     Returns
     -------
@@ -150,8 +211,9 @@ def check_block(h, mu, amplitude, frequency, r0, c_fit, h0=None, *, time, r,
                  np.broadcast_to(np.asarray(h0, dtype=float), (n,)).copy())
     t = np.asarray(time, dtype=float) - float(time[0])
     td = time_rescaling.dense_times(t)
-    for i in range(n):
-        out[i, 0] = noise_level(h[i], r, par["r0"][i])
+    sigma = np.array([noise_level(h[i], r, par["r0"][i]) for i in range(n)])
+    out[:, 0] = sigma
+    copies = 2 if gain else 1  # the data, and the data with a gain error, in one batch
     for value in np.unique(par["r0"][np.isfinite(par["r0"])]):
         sel = np.flatnonzero(par["r0"] == value)
         mask = np.isfinite(h[sel]) & (r <= value * (1 + 1e-12))[None, None, :]
@@ -163,34 +225,21 @@ def check_block(h, mu, amplitude, frequency, r0, c_fit, h0=None, *, time, r,
         idx, m = sel[ok], mask[ok]
         if not idx.size:
             continue
-        scale = 1.0 + GAIN_STEP  # the data and the data with a gain error, one batch
-        h_obs = np.concatenate([h[idx], scale * h[idx]])
+        scale = np.repeat([1.0, 1.0 + GAIN_STEP][:copies], idx.size)[:, None]
         first = np.maximum(first[ok], 0.0)
-        h_init = np.concatenate([first, scale * first])
-        params = {k: np.tile(par[k][idx], 2) for k in ("mu", "amplitude", "frequency")}
-        params.update(h0=np.concatenate([par["h0"][idx], scale * par["h0"][idx]]),
-                      r=r, r0=float(value))
-        state = time_rescaling.outer(np.where(np.tile(m, (2, 1, 1)), h_obs, 0.0), t, td,
-                                     np.tile(m, (2, 1, 1)), h_init, params,
-                                     np.tile(par["c"][idx], 2), (), accuracy)
+        h_obs = np.concatenate([h[idx]] * copies) * scale[:, :, None]
+        h_init = np.concatenate([first] * copies) * scale
+        params = {k: np.tile(par[k][idx], copies) for k in ("mu", "amplitude", "frequency")}
+        params.update(h0=np.tile(par["h0"][idx], copies) * scale[:, 0], r=r, r0=float(value))
+        masks = np.tile(m, (copies, 1, 1))
+        state = time_rescaling.outer(np.where(masks, h_obs, 0.0), t, td, masks, h_init,
+                                     params, np.tile(par["c"][idx], copies), (), accuracy)
         k = idx.size
         c_check = np.where(state["at_bound"], np.nan, state["c"])
-        res, jac = state["res"][:k], state["jac"][:k, 0]
-        sigma = np.hypot(out[idx, 0], NOISE_FLOOR)
-        for j, i in enumerate(idx):
-            mj = m[j]
-            rj = np.where(mj, res[j], 0.0)
-            out[i, 1] = np.sqrt(np.sum(rj[mj] ** 2) / mj.sum()) / sigma[j]
-            out[i, 2] = _lag1(rj, mj, 1)
-            out[i, 3] = _lag1(rj, mj, 0)
-            info = np.sum(np.where(mj, jac[j], 0.0) ** 2)
-            alpha = state["alpha"][j]
-            out[i, 4] = sigma[j] / (alpha * np.sqrt(info)) if info > 0 else np.inf
-            change = np.where(mj, h[i] - rj - first[j][None, :], 0.0)
-            out[i, 5] = np.sqrt(np.sum(change[mj] ** 2) / mj.sum()) / sigma[j]
-        out[idx, 6] = c_check[:k]
-        out[idx, 7] = (c_check[k:] / c_check[:k] - 1.0) / GAIN_STEP
-        out[idx, 8] = m.sum(axis=(1, 2))
+        sensitivity = ((c_check[k:] / c_check[:k] - 1.0) / GAIN_STEP if gain
+                       else np.full(k, np.nan))
+        out[idx] = fit_statistics(h[idx], first, m, state["res"][:k], state["jac"][:k, 0],
+                                  state["alpha"][:k], sigma[idx], c_check[:k], sensitivity)
     return out
 
 
@@ -241,19 +290,25 @@ def model_check(c: xr.Dataset, c_fit: xr.DataArray, *, accuracy: str = "default"
         check_block, *inputs, input_core_dims=[["time", "r"]] + [[]] * (len(inputs) - 1),
         output_core_dims=[["stat"]], dask="parallelized", output_dtypes=[float],
         kwargs=dict(time=c["time"].values.astype(float), r=c["r"].values.astype(float),
-                    accuracy=accuracy),
+                    accuracy=accuracy, gain=gain_sensitivity_of is None),
         dask_gufunc_kwargs={"output_sizes": {"stat": len(STATS)}})
-    out = xr.Dataset({name: with_attrs(stats.isel(stat=k, drop=True), name, *_ATTRS[name])
-                      for k, name in enumerate(STATS)})
+    out = xr.Dataset({name: stats.isel(stat=k, drop=True) for k, name in enumerate(STATS)})
     if gain_sensitivity_of is not None:
-        out["c_gain_sensitivity"] = with_attrs(gain_sensitivity_of, "c_gain_sensitivity",
-                                               *_ATTRS["c_gain_sensitivity"])
+        out["c_gain_sensitivity"] = gain_sensitivity_of
+    return diagnostics(out)
+
+
+def diagnostics(stats: xr.Dataset) -> xr.Dataset:
+    """Return the model check's variables (:data:`STATS`, with units and long names) and
+    the flag ``model_misfit`` from a Dataset holding :data:`STATS` per run (the check's
+    own, :func:`model_check`, or the simulation fit's; lazy on dask input)."""
+    out = xr.Dataset({name: with_attrs(stats[name], name, *_ATTRS[name]) for name in STATS})
     flag = xr.apply_ufunc(flags, out["fit_chi"], out["fit_rho_r"], out["fit_rho_t"],
                           out["fit_rel_stderr"], out["fit_signal"], out["fit_n"],
                           out["c_check"], dask="parallelized",
                           output_dtypes=[bool])
     out["model_misfit"] = with_attrs(
-        flag, "model_misfit", None,
+        flag, "model_misfit", "1",
         "true where the NDT model does not describe the run's h(r, t) (model check: "
         "residuals above or correlated beyond white noise, or no detectable relaxation); "
         "its c and interval are then not to be trusted")

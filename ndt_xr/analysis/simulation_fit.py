@@ -28,7 +28,7 @@ import xarray as xr
 from ..data.schema import canonical, disk_radius, edge_height
 from ..errors import ParameterError
 from ..physics.pde import ACCURACY_PRESETS
-from . import simulation_interval, time_rescaling
+from . import model_check, simulation_interval, time_rescaling
 from .kinematics import with_attrs
 from .sampling import _fill_along_r
 
@@ -56,10 +56,12 @@ _ATTRS = {
 }
 
 
-#: Names of the per-run outputs of :func:`fit_block`, in order.
-OUTPUTS = ("c", "c_stderr", "c_stderr_robust", "c_stderr_noise", "c_stderr_initial",
-           "c_numerical", "c_ci_low", "c_ci_high", "residual_rms", "n_points",
-           "n_simulations", "mu_fit", "mu_stderr", "h0_fit", "h0_stderr")
+#: Names of the per-run outputs of :func:`fit_block`, in order: the fit's, then the
+#: model check's statistics from the same fit (:data:`ndt_xr.analysis.model_check.STATS`).
+FIT_OUTPUTS = ("c", "c_stderr", "c_stderr_robust", "c_stderr_noise", "c_stderr_initial",
+               "c_numerical", "c_ci_low", "c_ci_high", "residual_rms", "n_points",
+               "n_simulations", "mu_fit", "mu_stderr", "h0_fit", "h0_stderr")
+OUTPUTS = FIT_OUTPUTS + model_check.STATS
 
 
 
@@ -129,6 +131,12 @@ def fit_block(h, time, r, mu, amplitude, frequency, h0, r0, c_start, *,
                                               mask[ok], modes, lag_used)
         unc["c"] = np.where(state["at_bound"], np.nan, state["c"])
         unc["mu_fit"], unc["h0_fit"] = state["mu"], state["h0"]
+        # the model check of the same fit: its residuals against the data's noise level
+        sigma = np.array([model_check.noise_level(x, r, r0) for x in h[ok]])
+        stats = model_check.fit_statistics(h[ok], h_init[ok], mask[ok], state["res"],
+                                           state["jac"][:, 0], state["alpha"], sigma,
+                                           unc["c"], unc.pop("c_gain_sensitivity"))
+        unc.update(zip(model_check.STATS, stats.T, strict=True))
         for name, value in unc.items():
             result[name][ok] = value
     return tuple(result[name] for name in OUTPUTS)
@@ -169,7 +177,10 @@ def fit_simulation(ds: xr.Dataset, *, free_mu: bool = False, free_h0: bool = Fal
         Per run (see ``long_name`` of each): ``c``, ``c_stderr``, ``c_stderr_robust``,
         ``c_stderr_noise``, ``c_stderr_initial``, ``c_numerical``, ``c_ci_low``,
         ``c_ci_high``, ``residual_rms`` [mm], ``n_points``, ``n_simulations``, and with a
-        free parameter ``mu_fit``/``mu_stderr`` and/or ``h0_fit``/``h0_stderr`` [mm].
+        free parameter ``mu_fit``/``mu_stderr`` and/or ``h0_fit``/``h0_stderr`` [mm];
+        the model check of the same fit (:func:`ndt_xr.analysis.model_check.diagnostics`:
+        ``model_misfit``, ``fit_chi``, ..., ``c_gain_sensitivity``, its linearised
+        refit of the heights times 1 + ``GAIN_STEP`` from one more companion solve).
     """
     if accuracy not in ACCURACY_PRESETS:
         raise ParameterError(f"accuracy: {accuracy!r} is not one of {tuple(ACCURACY_PRESETS)}")
@@ -190,11 +201,13 @@ def fit_simulation(ds: xr.Dataset, *, free_mu: bool = False, free_h0: bool = Fal
         output_core_dims=[[]] * len(OUTPUTS), kwargs=kwargs, dask="parallelized",
         output_dtypes=[int if k in ("n_points", "n_simulations") else float
                        for k in OUTPUTS])
-    keep = [k for k in OUTPUTS
+    keep = [k for k in FIT_OUTPUTS
             if not (k.startswith("mu_") and not free_mu) and not (k.startswith("h0_")
                                                                    and not free_h0)]
-    out = xr.Dataset({k: with_attrs(o, k, *_ATTRS[k])
-                      for k, o in zip(OUTPUTS, outs, strict=True) if k in keep})
+    named = dict(zip(OUTPUTS, outs, strict=True))
+    out = xr.Dataset({k: with_attrs(named[k], k, *_ATTRS[k]) for k in keep})
+    out = out.merge(model_check.diagnostics(xr.Dataset({k: named[k]
+                                                        for k in model_check.STATS})))
     for k in ("c", "c_stderr_robust", "c_ci_low", "c_ci_high"):
         out[k].attrs["interval"] = SIM_INTERVAL
     out.attrs = {"method": "simulation", "mu": "free" if free_mu else "fixed at each run's mu",

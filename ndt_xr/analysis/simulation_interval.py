@@ -17,6 +17,10 @@
   profile as the first profile's error, linearised: a smooth error on every profile (a
   profiler's baseline wander) enters at its real size and spatial correlation, and white
   noise of variance σ² gives Σ_a = σ²·I, the white-noise term σ²·Σ_k δθ_k δθ_kᵀ.
+* **A gain error.**  One more companion, from the first profile and h0 times
+  1 + ``GAIN_STEP``, gives the linearised refit of the heights times 1 + ``GAIN_STEP``
+  and so ``c_gain_sensitivity`` = d ln c / d ln(height scale), which the model check
+  reports (:mod:`ndt_xr.analysis.model_check`).
 * **Numerics.**  A refit on the unperturbed companion (the ``"fast"`` preset) gives
   c_fast; ``NUMERICAL_FRACTION``·|c − c_fast| bounds the numerical error of c, except
   where the noise is so small that the numerics matter: there a finer companion does
@@ -32,6 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..physics.pde import ACCURACY_PRESETS, ERROR_SAFETY
+from .model_check import GAIN_STEP
 from .robust import t_quantile_975
 from .time_rescaling import (
     DENSE_FACTOR,
@@ -130,21 +135,28 @@ def _gradient(state: dict, free: tuple[str, ...]) -> NDArray:
 
 
 def _initial_term(state, h_obs, h_init, params, free, t, td, mask, modes, inv):
-    """Responses of the fit to the first profile's smooth modes, and the fast refit.
+    """Responses of the fit to the first profile's smooth modes and to a gain error, and
+    the fast refit.
 
-    Companion solves (``COMPANION_ACCURACY``) from the first profile and from it plus
-    ``MODE_AMPLITUDE_MM`` × each smooth mode (:func:`cosine_modes`) give the responses
-    G_k of the model (linear in time: enough for a variance), and the shifts
-    δθ_k = (JᵀJ)⁻¹JᵀG_k.  The refit on the unperturbed fast solve gives c_fast.
+    Companion solves (``COMPANION_ACCURACY``) from the first profile, from it plus
+    ``MODE_AMPLITUDE_MM`` × each smooth mode (:func:`cosine_modes`), and from it and h0
+    times 1 + ``GAIN_STEP`` give the responses G_k of the model (linear in time: enough
+    for a variance), the shifts δθ_k = (JᵀJ)⁻¹JᵀG_k and the linearised refit of the
+    heights times 1 + ``GAIN_STEP``, δθ_gain = (JᵀJ)⁻¹Jᵀ(ε·h − G_gain) (Jᵀ of the
+    residuals is zero at the fit).  The refit on the unperturbed fast solve gives c_fast.
     Returns (δθ (run, mode, p), G (run, mode, time, r) zero outside ``mask``, α_fast,
-    dθ_fast, number of companion solves).
+    dθ_fast, δθ_gain (run, p), number of companion solves).
     """
     n = h_init.shape[0]
-    basis = cosine_modes(params["r"], params["r0"], modes)
-    inits = [h_init] + [h_init + MODE_AMPLITUDE_MM * b[None, :] for b in basis]
+    basis = (cosine_modes(params["r"], params["r0"], modes) if modes
+             else np.zeros((0, params["r"].size)))
+    scaled = 1.0 + GAIN_STEP
+    inits = ([h_init] + [h_init + MODE_AMPLITUDE_MM * b[None, :] for b in basis]
+             + [scaled * h_init])
     k = len(inits)
-    batch = dict(c=np.tile(state["c_sim"], k), mu=np.tile(state["mu_solved"], k),
-                 h0=np.tile(state["h0_solved"], k), amplitude=np.tile(params["amplitude"], k),
+    h0 = np.concatenate([np.tile(state["h0_solved"], k - 1), scaled * state["h0_solved"]])
+    batch = dict(c=np.tile(state["c_sim"], k), mu=np.tile(state["mu_solved"], k), h0=h0,
+                 amplitude=np.tile(params["amplitude"], k),
                  frequency=np.tile(params["frequency"], k), r0=params["r0"])
     # the companions only need the measured times (their responses are interpolated
     # linearly, and c_fast only bounds the numerics), unless free parameters' columns,
@@ -160,8 +172,13 @@ def _initial_term(state, h_obs, h_init, params, free, t, td, mask, modes, inv):
     x = np.ascontiguousarray(state["alpha"][:, None] * t[None, :])
     mask = np.ascontiguousarray(mask)
     g = mode_responses(knots, np.ascontiguousarray(solved), n, MODE_AMPLITUDE_MM, x, mask)
-    shift = np.einsum("npq,nmq->nmp", inv, np.einsum("nptr,nmtr->nmp", state["jac"], g))
-    return shift, g, alpha_f, dtheta_f, k
+    g, g_gain = g[:, :-1], g[:, -1] * MODE_AMPLITUDE_MM
+    jac = state["jac"]
+    shift = np.einsum("npq,nmq->nmp", inv, np.einsum("nptr,nmtr->nmp", jac, g))
+    data = np.where(mask, h_obs, 0.0)
+    gain = np.einsum("npq,nq->np", inv,
+                     np.einsum("nptr,ntr->np", jac, GAIN_STEP * data - g_gain))
+    return shift, g, alpha_f, dtheta_f, gain, k
 
 
 def without_modes(res: NDArray, jac: NDArray, g: NDArray, shift: NDArray) -> NDArray:
@@ -229,11 +246,14 @@ def uncertainty(state, h_obs, h_init, params, free, t, td, mask, modes, lag):
     grad = _gradient(state, free)
     out = {"n_simulations": np.full(n_used.shape, state["n_sim"])}
     clean, n_par = res, p
+    shift, g, alpha_f, dtheta_f, gain, k = _initial_term(state, h_obs, h_init, params, free,
+                                                         t, td, mask, modes, inv)
+    out["n_simulations"] += k
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out["c_gain_sensitivity"] = (np.einsum("np,np->n", grad, gain)
+                                     / (state["c"] * GAIN_STEP))
     if modes > 0:
-        shift, g, alpha_f, dtheta_f, k = _initial_term(state, h_obs, h_init, params, free,
-                                                       t, td, mask, modes, inv)
         clean, n_par = without_modes(res, jac, g, shift), p + modes
-        out["n_simulations"] += k
     with np.errstate(invalid="ignore", divide="ignore"):
         sig2_raw = np.sum(res**2, axis=(1, 2)) / (n_used - p)
         small = (n_times / np.maximum(n_times - p, 1))[:, None, None]
