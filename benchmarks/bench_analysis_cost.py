@@ -10,12 +10,17 @@ side in one process, each after a warm-up on a few runs:
 * ``lean``: ``ndt_xr.analyze(ds, method="qh", qh_bootstrap=0)`` (the whole q/h analysis,
   jackknife);
 * ``qh``: ``ndt_xr.analyze(ds, method="qh")`` (its bias-corrected bootstrap interval);
-* ``default``: ``ndt_xr.analyze(ds)``, the simulation fit.
+* ``default``: ``ndt_xr.analyze(ds)``, the simulation fit;
+* ``one solve``: ``ndt_xr.simulate(ds, c)``, one solve of every run at the default
+  preset on its measured times: the least that any fit or check of the NDT model against
+  the measured h(r, t) needs (the simulation fit makes this solve, on twice the times,
+  and its fast companions; the model check reads its residuals).
 
-Reported: best wall time of ``--rounds`` interleaved rounds, its ratio to ``paper``, and
-the peak of each call's allocations (:mod:`tracemalloc`) plus the data, over the data's
-size.  Targets of the project: time ≤ 3× the paper's, memory ≤ 4× the data.  Not a
-timed unit test; run it by hand on a quiet machine::
+Reported: best wall time of ``--rounds`` interleaved rounds, its ratio to ``paper``, and,
+from one more call of each under :mod:`tracemalloc` (kept out of the timing, which it
+would slow), the peak of its allocations plus the data, over the data's size.  Targets
+of the project: time ≤ 3× the paper's, memory ≤ 4× the data.  Not a timed unit test; run
+it by hand on a quiet machine::
 
     python benchmarks/bench_analysis_cost.py --runs 2000
 """
@@ -56,15 +61,21 @@ def campaign(runs: int, noise: float = 0.01):
     return ds
 
 
-def measure(fn, data_bytes: float) -> tuple[float, float]:
-    """Wall time [s] of ``fn()`` and (data + peak of its allocations) / data."""
-    tracemalloc.start()
+def seconds(fn) -> float:
+    """Wall time [s] of ``fn()``, untraced."""
     start = time.perf_counter()
     fn()
-    seconds = time.perf_counter() - start
+    return time.perf_counter() - start
+
+
+def memory(fn, data_bytes: float) -> float:
+    """(data + peak of the allocations of ``fn()``) / data, in a separate, traced call
+    (:mod:`tracemalloc` slows Python-level allocation, so it is kept out of the timing)."""
+    tracemalloc.start()
+    fn()
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
-    return seconds, (data_bytes + peak) / data_bytes
+    return (data_bytes + peak) / data_bytes
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -80,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     tasks = {"paper": lambda d: ndt_xr.fit_c(d),
              "lean": lambda d: ndt_xr.analyze(d, method="qh", qh_bootstrap=0),
              "qh": lambda d: ndt_xr.analyze(d, method="qh"),
-             "default": lambda d: ndt_xr.analyze(d)}  # the simulation fit
+             "default": lambda d: ndt_xr.analyze(d),  # the simulation fit
+             "one solve": lambda d: ndt_xr.simulate(d, 0.068)}
     best = {k: (np.inf, 0.0) for k in tasks}
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ndt_xr.NDTWarning)
@@ -88,8 +100,10 @@ def main(argv: list[str] | None = None) -> int:
             fn(ds.isel(run=[0, 1]))
         for _ in range(args.rounds):  # interleaved: a shared machine's load falls alike
             for name, fn in tasks.items():
-                seconds, memory = measure(lambda fn=fn: fn(ds), data)
-                best[name] = (min(best[name][0], seconds), max(best[name][1], memory))
+                took = seconds(lambda fn=fn: fn(ds))
+                best[name] = (min(best[name][0], took), best[name][1])
+        for name, fn in tasks.items():
+            best[name] = (best[name][0], memory(lambda fn=fn: fn(ds), data))
     out = {"runs": args.runs, "data_mb": data / 1e6, "rounds": args.rounds,
            **{name: {"seconds": s, "time_ratio": s / best["paper"][0], "memory_ratio": m}
               for name, (s, m) in best.items()}}
@@ -97,6 +111,8 @@ def main(argv: list[str] | None = None) -> int:
         if isinstance(v, dict):
             print(f"{name:>10}: {v['seconds']:7.2f} s  {v['time_ratio']:5.1f}× the paper's "
                   f"point estimate  memory {v['memory_ratio']:4.2f}× the data")
+    print(f"one solve per run, the least a model-based default needs, is "
+          f"{out['one solve']['time_ratio']:.1f}× the paper's point estimate")
     print(f"{args.runs} runs, {data / 1e6:.0f} MB of heights; targets: default ≤ "
           f"{TARGETS['time']:g}× the paper's time, ≤ {TARGETS['memory']:g}× the data")
     if args.json:

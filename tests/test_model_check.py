@@ -157,6 +157,24 @@ def test_qh_gain_sensitivity_is_that_of_the_qh_fit(truth):
     assert -6.0 < float(lean["c_gain_sensitivity"][0]) < -1.0  # −d ln φ / d ln S
 
 
+def test_noise_level_per_run_whatever_the_batch():
+    """σ̂ of a run is the same alone or in a block with complete, gappy and other-r0
+    runs, and reads a white noise's σ off a smooth pile."""
+    rng = np.random.default_rng(7)
+    r = np.linspace(0.0, 40.0, 81)
+    t = np.arange(30)
+    pile = np.maximum(0.0, 9.0 - 0.4 * r)[None, :] * np.exp(-0.01 * t)[:, None]
+    h = pile[None] + rng.normal(0.0, [[[0.01]], [[0.03]], [[0.02]], [[0.05]]], (4, 30, 81))
+    h[2, rng.random((30, 81)) < 0.1] = np.nan  # 10 % missing
+    h[3, 1:, :] = np.nan  # too few differences: NaN
+    r0 = np.array([40.0, 40.0, 40.0, 30.0])
+    got = mc.noise_level(h, r, r0)
+    alone = [mc.noise_level(h[i:i + 1], r, r0[i])[0] for i in range(4)]
+    np.testing.assert_array_equal(got, alone)
+    np.testing.assert_allclose(got[:3], [0.01, 0.03, 0.02], rtol=0.1)
+    assert np.isnan(got[3])
+
+
 def test_flags_from_diagnostics():
     chi = np.array([1.0, 1.5, 1.0, 1.0, 1.0, np.nan])
     rho = np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0])

@@ -96,28 +96,59 @@ _ATTRS = {
 }
 
 
-def noise_level(h: np.ndarray, r: np.ndarray, r0: float) -> float:
-    """Robust white-noise level [mm] of one run's heights (time, r) from the data alone.
+def noise_level(h: np.ndarray, r: np.ndarray, r0) -> np.ndarray:
+    """Robust white-noise level [mm] of each run's heights from the data alone.
 
     ``1.4826·MAD/√6`` of the second differences along r after the first time, radii up
-    to ``r0`` [mm]; NaN with fewer than 10 finite differences.
+    to the run's ``r0`` [mm]; NaN with fewer than 10 finite differences.
+
+    Parameters
+    ----------
+    h : ndarray (run, time, r)
+        Heights [mm]; NaN marks missing samples.
+    r : ndarray (r,)
+        Radii [mm].
+    r0 : float or ndarray (run,)
+        Disk radius [mm] of each run.
+
+    Returns
+    -------
+    ndarray (run,)
+        σ̂ [mm].
     """
-    d2 = h[1:, 2:] - 2.0 * h[1:, 1:-1] + h[1:, :-2]
-    d2 = d2[:, r[2:] <= r0 * (1 + 1e-12)]
-    d2 = d2[np.isfinite(d2)]
-    if d2.size < 10:
-        return np.nan
-    return MAD_TO_SD * float(np.median(np.abs(d2 - np.median(d2)))) / np.sqrt(6.0)
+    h = np.asarray(h, dtype=float)
+    n = h.shape[0]
+    r0 = np.broadcast_to(np.asarray(r0, dtype=float), (n,))
+    out = np.full(n, np.nan)
+    d2_all = h[:, 1:, 2:] - 2.0 * h[:, 1:, 1:-1] + h[:, 1:, :-2]
+    for value in np.unique(r0[np.isfinite(r0)]):
+        sel = np.flatnonzero(r0 == value)
+        d2 = d2_all[sel][:, :, r[2:] <= value * (1 + 1e-12)].reshape(sel.size, -1)
+        complete = np.isfinite(d2).all(axis=1)
+        rows = [d2[complete]] if complete.any() else []
+        runs = [sel[complete]] if complete.any() else []
+        for k in np.flatnonzero(~complete):  # missing samples: that run's own differences
+            rows.append(d2[k][None, np.isfinite(d2[k])])
+            runs.append(sel[k:k + 1])
+        for x, i in zip(rows, runs, strict=True):
+            if x.shape[1] < 10:
+                continue
+            mad = np.median(np.abs(x - np.median(x, axis=1, keepdims=True)), axis=1)
+            out[i] = MAD_TO_SD * mad / np.sqrt(6.0)
+    return out
 
 
-def _lag1(res: np.ndarray, mask: np.ndarray, axis: int) -> float:
-    """Lag-1 correlation of residuals (time, r) along ``axis`` over pairs inside ``mask``."""
-    a = np.moveaxis(res, axis, 0)
-    m = np.moveaxis(mask, axis, 0)
-    both = m[1:] & m[:-1]
-    x, y = a[1:][both], a[:-1][both]
-    den = np.sqrt(np.sum(x * x) * np.sum(y * y))
-    return float(np.sum(x * y) / den) if den > 0 else np.nan
+def _lag1(res: np.ndarray, mask: np.ndarray, axis: int) -> np.ndarray:
+    """Lag-1 correlation per run of residuals (run, time, r) along ``axis`` (1: time,
+    2: r) over the pairs of samples both inside ``mask``."""
+    a = np.moveaxis(np.where(mask, res, 0.0), axis, 1)
+    m = np.moveaxis(mask, axis, 1)
+    both = m[:, 1:] & m[:, :-1]
+    x, y = np.where(both, a[:, 1:], 0.0), np.where(both, a[:, :-1], 0.0)
+    sums = (1, 2)
+    den = np.sqrt(np.sum(x * x, axis=sums) * np.sum(y * y, axis=sums))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 0, np.sum(x * y, axis=sums) / den, np.nan)
 
 
 def fit_statistics(h, first, mask, res, jac_alpha, alpha, sigma, c_check,
@@ -157,19 +188,20 @@ def fit_statistics(h, first, mask, res, jac_alpha, alpha, sigma, c_check,
     out = np.full((n, len(STATS)), np.nan)
     out[:, 0] = sigma
     noise = np.hypot(sigma, NOISE_FLOOR)
-    for j in range(n):
-        mj = mask[j]
-        rj = np.where(mj, res[j], 0.0)
-        out[j, 1] = np.sqrt(np.sum(rj[mj] ** 2) / mj.sum()) / noise[j]
-        out[j, 2] = _lag1(rj, mj, 1)
-        out[j, 3] = _lag1(rj, mj, 0)
-        info = np.sum(np.where(mj, jac_alpha[j], 0.0) ** 2)
-        out[j, 4] = noise[j] / (alpha[j] * np.sqrt(info)) if info > 0 else np.inf
-        change = np.where(mj, h[j] - rj - first[j][None, :], 0.0)
-        out[j, 5] = np.sqrt(np.sum(change[mj] ** 2) / mj.sum()) / noise[j]
+    count = mask.sum(axis=(1, 2))
+    sums = (1, 2)
+    res = np.where(mask, res, 0.0)
+    out[:, 1] = np.sqrt(np.sum(res**2, axis=sums) / count) / noise
+    out[:, 2] = _lag1(res, mask, 2)
+    out[:, 3] = _lag1(res, mask, 1)
+    info = np.sum(np.where(mask, jac_alpha, 0.0) ** 2, axis=sums)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        out[:, 4] = np.where(info > 0, noise / (alpha * np.sqrt(info)), np.inf)
+    change = np.where(mask, h - res - first[:, None, :], 0.0)
+    out[:, 5] = np.sqrt(np.sum(change**2, axis=sums) / count) / noise
     out[:, 6] = c_check
     out[:, 7] = gain_sensitivity
-    out[:, 8] = mask.sum(axis=(1, 2))
+    out[:, 8] = count
     return out
 
 
@@ -211,7 +243,7 @@ def check_block(h, mu, amplitude, frequency, r0, c_fit, h0=None, *, time, r,
                  np.broadcast_to(np.asarray(h0, dtype=float), (n,)).copy())
     t = np.asarray(time, dtype=float) - float(time[0])
     td = time_rescaling.dense_times(t)
-    sigma = np.array([noise_level(h[i], r, par["r0"][i]) for i in range(n)])
+    sigma = noise_level(h, r, par["r0"])
     out[:, 0] = sigma
     copies = 2 if gain else 1  # the data, and the data with a gain error, in one batch
     for value in np.unique(par["r0"][np.isfinite(par["r0"])]):

@@ -132,7 +132,7 @@ def fit_block(h, time, r, mu, amplitude, frequency, h0, r0, c_start, *,
         unc["c"] = np.where(state["at_bound"], np.nan, state["c"])
         unc["mu_fit"], unc["h0_fit"] = state["mu"], state["h0"]
         # the model check of the same fit: its residuals against the data's noise level
-        sigma = np.array([model_check.noise_level(x, r, r0) for x in h[ok]])
+        sigma = model_check.noise_level(h[ok], r, r0)
         stats = model_check.fit_statistics(h[ok], h_init[ok], mask[ok], state["res"],
                                            state["jac"][:, 0], state["alpha"], sigma,
                                            unc["c"], unc.pop("c_gain_sensitivity"))
