@@ -23,6 +23,7 @@ of the project: time ≤ 3× the paper's, memory ≤ 4× the data.  Not a timed 
 it by hand on a quiet machine::
 
     python benchmarks/bench_analysis_cost.py --runs 2000
+    python benchmarks/bench_analysis_cost.py --bundled    # the bundled campaign
 """
 
 from __future__ import annotations
@@ -83,10 +84,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=2000)
     parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--json", default=None, help="also write the numbers here")
+    parser.add_argument("--bundled", action="store_true",
+                        help="analyse the bundled campaign (datasets/campaign.nc, in memory) "
+                             "instead of --runs synthetic runs")
     args = parser.parse_args(argv)
     import ndt_xr
 
-    ds = campaign(args.runs)
+    if args.bundled:
+        ds = ndt_xr.open_profiles(ndt_xr.example_data()).load()
+        args.runs = ds.sizes["run"]
+    else:
+        ds = campaign(args.runs)
     data = float(ds["h"].nbytes)
     tasks = {"paper": lambda d: ndt_xr.fit_c(d),
              "lean": lambda d: ndt_xr.analyze(d, method="qh", qh_bootstrap=0),
