@@ -528,14 +528,14 @@ What is left around the kernel: the input's checks, made once at the public entr
 dataset and `c`; the regime check; a canonical `like` is trusted by a cheap identity check,
 not validated again; the memory estimate; the parameters and the initial profile in
 `_scene`, NumPy only), the PCHIP transfer of the initial profile onto the solver nodes
-(SciPy's `PchipInterpolator`, one call per distinct disk radius), packing the kernel's
-arrays, and the output `Dataset`: built once by the public constructor
+(the package's NumPy `pchip`, one call per distinct disk radius; SciPy's
+`PchipInterpolator`, which it replaced, took ~0.3 ms), packing the kernel's arrays, and
+the output `Dataset`: built once by the public constructor
 (`xr.Dataset(data_vars, coords=xr.Coordinates(..., indexes=...))` with the input's own
 indexes, no `assign_coords`/`update` chain) and registered as canonical without a second
-validation.  The floor of those two library calls (the `Dataset` constructor and
-SciPy's PCHIP, ~0.3 ms each on this machine when idle) is what keeps the end-to-end time
-above the kernel's.  For a 1000-run batch the same stages cost ~0.03 s against ~0.3 s in
-the kernel (measured).
+validation.  The `Dataset` constructor alone (~0.4 ms, the table's largest stage) is
+what keeps the end-to-end time above the kernel's.  For a 1000-run batch the same stages
+cost ~0.03 s against ~0.3 s in the kernel (measured).
 
 ## The whole process
 

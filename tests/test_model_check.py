@@ -175,6 +175,16 @@ def test_noise_level_per_run_whatever_the_batch():
     assert np.isnan(got[3])
 
 
+def test_gain_sensitivity_with_free_mu_is_the_scaling_symmetry(truth):
+    """With μ free, h → λh, μ → λμ, c → λc leaves the NDT model invariant (the slopes
+    and μ scale alike, v = (c·v_vib/μ²)·S/(1 − (S/μ)²) is unchanged): so a gain error
+    moves the fitted c by exactly its own size, d ln c / d ln(scale) = 1."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ndt_xr.NDTWarning)
+        out = ndt_xr.analyze(_run(truth, "white", sigma=0.01), free_mu=True)
+    assert float(out["c_gain_sensitivity"][0]) == pytest.approx(1.0, rel=0.05)
+
+
 def test_flags_from_diagnostics():
     chi = np.array([1.0, 1.5, 1.0, 1.0, 1.0, np.nan])
     rho = np.array([0.0, 0.0, 0.5, 0.0, 0.0, 0.0])

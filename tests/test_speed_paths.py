@@ -10,6 +10,8 @@ import warnings
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import ndt_xr
 from ndt_xr.data.schema import disk_radius, peak_acceleration, vibration_velocity
@@ -33,6 +35,24 @@ def test_pchip_keeps_monotone_data_monotone():
     y = np.array([5.0, 4.9, 4.0, 4.0, 1.0, 0.0])
     out = pchip(x, y, np.linspace(0.0, 10.0, 2001))
     assert np.all(np.diff(out) <= 1e-15)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(2, 12), st.integers(0, 2**32 - 1), st.booleans())
+def test_pchip_is_scipys_interpolant(n, seed, extrapolate):
+    """The package's PCHIP gives SciPy's PchipInterpolator's values: uneven samples,
+    flat stretches, sign changes, a batch of rows, points outside the samples."""
+    from scipy.interpolate import PchipInterpolator
+
+    rng = np.random.default_rng(seed)
+    x = np.cumsum(rng.uniform(0.05, 2.0, n))
+    y = rng.normal(0.0, 1.0, (3, n))
+    y[1] = np.round(y[1])  # repeated values: zero secants
+    y[2] = np.sort(y[2])[::-1]  # monotone
+    xi = np.concatenate([rng.uniform(x[0] - 1.0, x[-1] + 1.0, 50), x])
+    want = PchipInterpolator(x, y, axis=-1, extrapolate=extrapolate)(xi)
+    got = pchip(x, y, xi, extrapolate=extrapolate)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
 
 
 def _scenes():

@@ -13,12 +13,12 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 from numpy.typing import NDArray
-from scipy.interpolate import PchipInterpolator
 from scipy.special import j0, j1, jn_zeros
 
 from ..data.schema import canonical, disk_radius, edge_height, vibration_velocity
 from ..errors import ParameterError
 from . import law as _law
+from .nodes import pchip
 from .output import as_dataset as _as_dataset
 from .pde import _per_run
 from .preflight import check_like, check_modes
@@ -55,8 +55,8 @@ def _initial_on(ds: xr.Dataset, xi: NDArray, r0: NDArray) -> NDArray:
         ok = np.isfinite(h_first[i]) & (r <= r0[i] * (1 + 1e-12))
         if np.count_nonzero(ok) < 2:
             raise ParameterError("h: the initial profile needs at least two finite samples")
-        # beyond the outermost sample the end cubic continues (SciPy's extrapolate=True)
-        out[i] = PchipInterpolator(r[ok], h_first[i, ok], extrapolate=True)(xi * r0[i])
+        # beyond the outermost sample the end cubic continues
+        out[i] = pchip(r[ok], h_first[i, ok], xi * r0[i], extrapolate=True)
     return out
 
 
