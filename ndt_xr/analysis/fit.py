@@ -399,11 +399,9 @@ def analyze(ds: xr.Dataset, points: Sequence[float] | None = None,
     if qh_bootstrap:
         fit = bootstrap(c, fit, qh_bootstrap, _c_values, points=points, window=window,
                         bins=bins, flux_method=flux_method, s_jam=s_jam)
-    if method == "simulation":
-        # the model check comes with it, from the same fit's residuals
+    if method == "simulation":  # the model check comes with it, from the same fit
         fit = with_simulation_fit(c, fit, free_mu=free_mu, free_h0=free_h0,
                                   **simulation_options)
-        check = xr.Dataset()
     else:  # the q/h c's own response to a gain error: the q/h fit of the scaled heights
         scaled = c.copy()
         scaled["h"] = c["h"] * (1.0 + GAIN_STEP)
@@ -416,7 +414,7 @@ def analyze(ds: xr.Dataset, points: Sequence[float] | None = None,
         c_same = fit["c_paper"] if "c_paper" in fit else fit["c"]
         check = model_check(c, fit["c"],
                             gain_sensitivity_of=(c_scaled / c_same - 1.0) / GAIN_STEP)
-    fit = fit.merge(check, **_MERGE)
+        fit = fit.merge(check, **_MERGE)
     out = kin.merge(fit, **_MERGE)
     out["n_samples"] = with_attrs(c["h"].count(("time", "r")), "n_samples", "1",
                             "number of finite height samples of the run")

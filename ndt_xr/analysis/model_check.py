@@ -125,13 +125,11 @@ def noise_level(h: np.ndarray, r: np.ndarray, r0) -> np.ndarray:
         sel = np.flatnonzero(r0 == value)
         d2 = d2_all[sel][:, :, r[2:] <= value * (1 + 1e-12)].reshape(sel.size, -1)
         complete = np.isfinite(d2).all(axis=1)
-        rows = [d2[complete]] if complete.any() else []
-        runs = [sel[complete]] if complete.any() else []
-        for k in np.flatnonzero(~complete):  # missing samples: that run's own differences
-            rows.append(d2[k][None, np.isfinite(d2[k])])
-            runs.append(sel[k:k + 1])
-        for x, i in zip(rows, runs, strict=True):
-            if x.shape[1] < 10:
+        # the complete runs in one batch; a run with missing samples on its own differences
+        groups = [(sel[complete], d2[complete])] + [
+            (sel[k:k + 1], d2[k][None, np.isfinite(d2[k])]) for k in np.flatnonzero(~complete)]
+        for i, x in groups:
+            if x.shape[0] == 0 or x.shape[1] < 10:
                 continue
             mad = np.median(np.abs(x - np.median(x, axis=1, keepdims=True)), axis=1)
             out[i] = MAD_TO_SD * mad / np.sqrt(6.0)
@@ -141,7 +139,7 @@ def noise_level(h: np.ndarray, r: np.ndarray, r0) -> np.ndarray:
 def _lag1(res: np.ndarray, mask: np.ndarray, axis: int) -> np.ndarray:
     """Lag-1 correlation per run of residuals (run, time, r) along ``axis`` (1: time,
     2: r) over the pairs of samples both inside ``mask``."""
-    a = np.moveaxis(np.where(mask, res, 0.0), axis, 1)
+    a = np.moveaxis(res, axis, 1)
     m = np.moveaxis(mask, axis, 1)
     both = m[:, 1:] & m[:, :-1]
     x, y = np.where(both, a[:, 1:], 0.0), np.where(both, a[:, :-1], 0.0)
